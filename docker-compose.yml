@@ -4,6 +4,9 @@
 x-common: &common
   ipc: host            # Zenoh shared memory between local processes
   network_mode: host   # loopback peers and the robot link without NAT
+  cap_add: [SYS_NICE]  # SCHED_FIFO for the loops on the camera-to-joints path
+  ulimits:
+    rtprio: 99
   restart: unless-stopped
   environment: &env
     HYPERPALM_ROBOT: ${HYPERPALM_ROBOT:-hp1}

@@ -101,3 +101,10 @@ def test_docker_compose_validates_the_file() -> None:
             timeout=60,
         )
         assert result.returncode == 0, result.stderr
+
+
+def test_the_real_time_loops_may_raise_their_priority() -> None:
+    services = _compose()["services"]
+    for name in ("camera", "gesture", "pose", "modes", "gait", "servo_bridge"):
+        assert "SYS_NICE" in services[name].get("cap_add", []), name
+        assert int(services[name]["ulimits"]["rtprio"]) >= 20, name

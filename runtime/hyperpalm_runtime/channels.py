@@ -38,6 +38,11 @@ class Latest(Generic[T]):
             self._fresh = False
             return self._value
 
+    def waiting(self) -> T | None:
+        """The newest value if it has not been taken yet, without taking it."""
+        with self._lock:
+            return self._value if self._fresh else None
+
     def peek(self) -> T | None:
         """The newest value, taken or not."""
         with self._lock:

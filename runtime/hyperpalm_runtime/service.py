@@ -8,6 +8,7 @@ The loop calls ``tick`` at a fixed rate (``rate_hz``) or whenever an input arriv
 from __future__ import annotations
 
 import abc
+import gc
 import itertools
 import logging
 import os
@@ -39,7 +40,8 @@ class Service(abc.ABC):
     idle_period_s: ClassVar[float] = 0.1
     """With rate_hz None: the longest wait between ticks (for timeouts)."""
     tick_on_input: ClassVar[bool] = False
-    """With rate_hz set: also tick as soon as an input arrives, so output never waits a period."""
+    """With rate_hz set: also tick as soon as an input arrives, so output never waits a period
+    (when ``wants_early_tick`` agrees)."""
 
     def __init__(self, bus: Bus) -> None:
         self.bus = bus
@@ -53,6 +55,12 @@ class Service(abc.ABC):
     @abc.abstractmethod
     def tick(self, now_ns: int) -> None:
         """Read the latest inputs, compute, publish. Must not block."""
+
+    def wants_early_tick(self) -> bool:
+        """With tick_on_input: whether the input that just arrived is worth a tick before the
+        scheduled one. A service whose inputs mostly repeat what it already obeys says no to
+        those, so early ticks follow new information only."""
+        return True
 
     def health(self) -> tuple[HealthStatus, str]:
         """The service's own view of its health; override to report problems."""
@@ -128,7 +136,11 @@ class ServiceRunner:
                 wake.clear()
                 # Right before the deadline the scheduled tick serves the input anyway.
                 margin = EARLY_TICK_S + self._tick_cost_s
-                if not self.stop_event.is_set() and deadline - time.monotonic() > margin:
+                if (
+                    not self.stop_event.is_set()
+                    and deadline - time.monotonic() > margin
+                    and svc.wants_early_tick()
+                ):
                     self._tick()
 
     def run(self) -> None:
@@ -197,6 +209,10 @@ def run_service(
     if rt:
         set_realtime(0)  # drivers' own threads (e.g. the sim's renderer) stay ordinary
     runner = ServiceRunner(build(bus), settings.health_period_s)
+    # What start-up built (models, drivers, imports) lives as long as the process: keep the
+    # cyclic collector from walking it again, so its pauses stay short inside the loop.
+    gc.collect()
+    gc.freeze()
     if rt:
         set_realtime(priority)
     log.info("%s: loop %s", runner.service.name, f"SCHED_FIFO {priority}" if rt else "ordinary")

@@ -67,3 +67,40 @@ def test_settings_from_env_and_toml(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     monkeypatch.setenv("HYPERPALM_ROBOT", "bad/robot")
     with pytest.raises(ValueError):
         RuntimeSettings()
+
+
+class Gated(Service):
+    """A fixed-rate service with a scheduled tick far beyond the test; some inputs wake it."""
+
+    name = "gated"
+    rate_hz = 0.01
+    tick_on_input = True
+
+    def __init__(self, bus: MemoryBus) -> None:
+        super().__init__(bus)
+        self.events = bus.events(keys.ESTOP)
+        self.seen: list[str] = []
+
+    def wants_early_tick(self) -> bool:
+        return len(self.events) >= 2  # act on pairs only
+
+    def tick(self, now_ns: int) -> None:
+        self.seen += [e.reason for e in self.events.drain()]
+
+
+def test_an_input_the_service_declines_waits_for_the_scheduled_tick() -> None:
+    bus = MemoryBus()
+    svc = Gated(bus)
+    runner = ServiceRunner(svc, health_period_s=1000.0)
+    thread = threading.Thread(target=runner.run)
+    thread.start()
+    try:
+        assert wait_for(lambda: bool(bus.alive("hyperpalm/hp1/alive/*")), timeout_s=5)
+        bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="a"))
+        assert not wait_for(lambda: bool(svc.seen), timeout_s=0.3), "declined: no early tick"
+        bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="b"))
+        assert wait_for(lambda: svc.seen == ["a", "b"], timeout_s=5)
+    finally:
+        runner.stop()
+        thread.join(timeout=5)
+    assert svc.stats.ticks == 0

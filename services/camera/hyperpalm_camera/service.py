@@ -20,6 +20,10 @@ from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import Header, HealthStatus, keys
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 
+REALTIME_PRIORITY = 8
+"""SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
+the publishing loop (the grab thread stays ordinary): a frame leaves as soon as it is captured."""
+
 STALE_S = 1.0  # no frame for this long (unplugged, stalled) degrades health
 
 
@@ -115,4 +119,6 @@ class CameraService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: CameraService(bus, CameraSettings()), RuntimeSettings())
+    run_service(
+        lambda bus: CameraService(bus, CameraSettings()), RuntimeSettings(), REALTIME_PRIORITY
+    )

@@ -46,6 +46,7 @@ class GaitService(Service):
 
     name = "gait"
     rate_hz = 100.0
+    tick_on_input = True  # a new command is obeyed at once, not at the next 10 ms tick
 
     def __init__(self, bus: Bus, settings: GaitSettings | None = None) -> None:
         super().__init__(bus)
@@ -81,6 +82,15 @@ class GaitService(Service):
             return False
         self._last_stamp[source] = stamp
         return True
+
+    def wants_early_tick(self) -> bool:
+        """A command from a new camera frame, or a stop, is obeyed at once; modes' 50 Hz
+        repeats of the command in force wait for the scheduled tick."""
+        new = self._commands.waiting()
+        if new is None:
+            return False
+        held = self._command
+        return held is None or new.stop or new.header.origin_stamp_ns != held.header.origin_stamp_ns
 
     def _targets(self, now_ns: int) -> tuple[np.ndarray, np.ndarray, int]:
         """Velocity, pose and origin stamp to steer by right now."""

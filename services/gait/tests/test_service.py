@@ -156,3 +156,18 @@ def test_a_restarted_commander_is_accepted() -> None:
     rig.seq = 0  # a restarted modes service counts from 1 again; its stamps are newer
     rig.tick(50, vx_mps=0.2)
     assert rig.service.refused == 0 and rig.service.controller.walking
+
+
+def test_a_new_frame_or_a_stop_is_obeyed_at_once_but_repeats_wait_for_the_tick() -> None:
+    rig = Rig()
+    assert not rig.service.wants_early_tick(), "nothing new"
+    rig.command(origin=1, vx_mps=0.1)
+    assert rig.service.wants_early_tick(), "the first command"
+    rig.tick()
+    rig.command(origin=1, vx_mps=0.1)
+    assert not rig.service.wants_early_tick(), "modes repeating the command in force"
+    rig.command(origin=2, vx_mps=0.1)
+    assert rig.service.wants_early_tick(), "a command from a new camera frame"
+    rig.tick()
+    rig.command(origin=2, stop=True)
+    assert rig.service.wants_early_tick(), "a stop"

@@ -24,6 +24,11 @@ from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
 
 log = logging.getLogger("hyperpalm.gesture")
 
+REALTIME_PRIORITY = 5
+"""SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
+the loop that hands frames to MediaPipe and publishes its result; MediaPipe's own
+inference threads stay ordinary, so only the work around the landmarker jumps the queue."""
+
 
 def frame_pixels(frame: ColorFrame) -> npt.NDArray[np.uint8]:
     """The BGR image of a frame, decoding JPEG if needed."""
@@ -147,6 +152,8 @@ def _tuples(a: npt.NDArray[np.float64]) -> list[tuple[float, float, float]]:
 def main() -> None:
     """Process entry point (``python -m hyperpalm_gesture``)."""
     try:
-        run_service(lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings())
+        run_service(
+            lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings(), REALTIME_PRIORITY
+        )
     except BundleMissingError as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

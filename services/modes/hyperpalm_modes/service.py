@@ -28,6 +28,10 @@ from hyperpalm_schemas import (
     keys,
 )
 
+REALTIME_PRIORITY = 10
+"""SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
+a short burst per frame on the path from camera to joints, last before the robot."""
+
 
 class ModesService(Service):
     """Runs the state machine on paired frames; commands at ``rate_hz`` while active."""
@@ -203,4 +207,6 @@ class ModesService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: ModesService(bus, ModesSettings()), RuntimeSettings())
+    run_service(
+        lambda bus: ModesService(bus, ModesSettings()), RuntimeSettings(), REALTIME_PRIORITY
+    )

@@ -15,6 +15,10 @@ from hyperpalm_runtime import Bus, RuntimeSettings, Service, run_service
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys
 
 log = logging.getLogger("hyperpalm.pose")
+
+REALTIME_PRIORITY = 9
+"""SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
+a short burst per frame on the path from camera to joints."""
 PENDING_MAX = 4
 """Landmarks waiting for their depth frame (depth normally arrives first)."""
 
@@ -136,4 +140,4 @@ class PoseService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: PoseService(bus, PoseSettings()), RuntimeSettings())
+    run_service(lambda bus: PoseService(bus, PoseSettings()), RuntimeSettings(), REALTIME_PRIORITY)

@@ -36,6 +36,7 @@ class ServoBridgeService(Service):
 
     name = "servo_bridge"
     rate_hz = 100.0
+    tick_on_input = True  # an e-stop, or targets from a new frame, act at once
 
     def __init__(
         self, bus: Bus, settings: ServoBridgeSettings, driver: ServoDriver | None = None
@@ -64,6 +65,14 @@ class ServoBridgeService(Service):
         self._next_torque_off = 0.0
         self._latched_ns = 0
         """When the current e-stop latched: a reset stamped before it is a replay or stale."""
+
+    def wants_early_tick(self) -> bool:
+        """E-stops and resets at once; joint targets only when they carry a new camera frame
+        (the gait's 100 Hz stream otherwise lands on the bridge's own 100 Hz ticks)."""
+        if len(self.estops) or len(self.resets):
+            return True
+        new = self.targets.waiting()
+        return new is not None and new.header.origin_stamp_ns not in (0, self._origin_ns)
 
     def tick(self, now_ns: int) -> None:
         now = now_ns / 1e9

@@ -153,3 +153,23 @@ def test_jpeg_size_refuses_garbage() -> None:
     assert jpeg_size(JPEG) == (16, 8)
     assert jpeg_size(b"not a jpeg") is None
     assert jpeg_size(JPEG[:6]) is None
+
+
+def test_estops_and_targets_from_a_new_frame_act_before_the_scheduled_tick() -> None:
+    rig = Rig()
+    assert not rig.svc.wants_early_tick()
+    rig.target(STAND)  # origin 0: the gait's stance while nobody drives
+    assert not rig.svc.wants_early_tick()
+    rig.run(1)
+    rig.bus.publish(
+        keys.JOINT_TARGETS,
+        JointTargets(
+            header=Header(source="gait", seq=99, stamp_ns=rig.now, origin_stamp_ns=7),
+            positions_rad=list(STAND),
+            commander="gait",
+        ),
+    )
+    assert rig.svc.wants_early_tick(), "targets carrying a new camera frame"
+    rig.run(1)
+    rig.bus.publish(keys.ESTOP, EStop(header=rig.header("console"), reason="now"))
+    assert rig.svc.wants_early_tick(), "an e-stop never waits for the tick"
