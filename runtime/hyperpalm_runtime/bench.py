@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hyperpalm_runtime import bench_floor
 from hyperpalm_runtime import bench_report as br
 from hyperpalm_runtime.bench_collect import Collector, Recording
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
@@ -121,9 +122,14 @@ def _ok(condition: bool) -> bool:
 
 
 def run_bench(
-    duration_s: float, fps: float, warmup_s: float = 5.0, log_path: Path | None = None
+    duration_s: float,
+    fps: float,
+    warmup_s: float = 5.0,
+    log_path: Path | None = None,
+    floor_s: float = 20.0,
 ) -> dict[str, Any]:
-    """Start router + pipeline, record for ``duration_s`` after warm-up, stop, summarise."""
+    """Start router + pipeline, record for ``duration_s`` after warm-up, stop, summarise; then
+    measure the transport floor (``bench_floor``) for ``floor_s`` seconds on the same router."""
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
     port = free_port()
@@ -172,6 +178,8 @@ def run_bench(
         cpu1 = {"router": proc_cpu_s(router.pid), "bench listener": time.process_time()}
         load_after = os.getloadavg()
         dead = launcher.dead()
+        launcher.terminate([n for n in PIPELINE if n in launcher.procs])
+        floor = measure_floor(launcher, endpoint, fps, floor_s, warmup_s) if floor_s > 0 else []
     finally:
         if collector is not None:
             collector.close()
@@ -180,6 +188,7 @@ def run_bench(
     wall = (stop_ns - start_ns) / 1e9
     extra = {k: 100.0 * (cpu1[k] - cpu0[k]) / wall for k in cpu0}
     report = summarise(rec, start_ns, stop_ns, fps, extra)
+    report["floor"] = {**br.dist(floor), "duration_s": floor_s, "hops": bench_floor.HOPS}
     report["machine"] = {
         **machine(),
         "loadavg_before": [round(x, 2) for x in load_before],
@@ -191,6 +200,32 @@ def run_bench(
     return report
 
 
+def measure_floor(
+    launcher: Launcher, endpoint: str, fps: float, duration_s: float, warmup_s: float
+) -> list[float]:
+    """Capture-to-joint-targets latencies (ms) of the no-work relay chain, run alone."""
+    from hyperpalm_runtime.zenoh_bus import ZenohBus
+
+    bus = ZenohBus(RuntimeSettings(robot=bench_floor.ROBOT, zenoh_connect=[endpoint]))
+    try:
+        targets = bus.events(keys.JOINT_TARGETS, maxlen=1_000_000, wake=False)
+        names = []
+        for role in reversed(range(bench_floor.HOPS + 1)):  # the sink end first
+            name = f"floor{role}"
+            argv = [sys.executable, "-m", "hyperpalm_runtime.bench_floor", str(role)]
+            launcher.start(name, [*argv, "--fps", str(fps)])
+            names.append(name)
+        _wait(lambda: len(targets) > 0, 60.0, "the floor chain did not deliver")
+        time.sleep(warmup_s)
+        targets.drain()
+        time.sleep(duration_s)
+        latencies = bench_floor.floor_latencies_ms(targets.drain())
+        launcher.terminate(names)
+        return latencies
+    finally:
+        bus.close()
+
+
 def _wait(cond: Any, timeout_s: float, what: str) -> None:
     deadline = time.monotonic() + timeout_s
     while not cond():
@@ -200,7 +235,7 @@ def _wait(cond: Any, timeout_s: float, what: str) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    report = run_bench(args.duration, args.fps, args.warmup)
+    report = run_bench(args.duration, args.fps, args.warmup, floor_s=args.floor)
     print(render_text(report))
     if args.json:
         Path(args.json).write_text(json.dumps(json_safe(report), indent=2, default=str) + "\n")
@@ -215,6 +250,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--duration", type=float, default=60.0, help="seconds recorded after warm-up")
     p.add_argument("--fps", type=float, default=30.0, help="demo camera frame rate")
     p.add_argument("--warmup", type=float, default=5.0, help="seconds ignored after start-up")
+    p.add_argument(
+        "--floor",
+        type=float,
+        default=20.0,
+        help="seconds of the no-work relay chain measured after the pipeline (0: skip)",
+    )
     p.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the tables as Markdown")
     p.set_defaults(func=cmd_bench)

@@ -43,6 +43,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
     cpu = ", ".join(f"{k} {_f(v, 0)} %" for k, v in report["cpu_pct_of_one_core"].items())
     jit = report["loop_jitter"]
     return [
+        *_floor(report),
         ("CPU (% of one core)", cpu),
         (
             "frames",
@@ -71,6 +72,27 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             )
             for name, j in jit.items()
         ],
+    ]
+
+
+def _floor(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """The no-work relay chain against the pipeline's own overhead, if it was measured."""
+    fl = report.get("floor")
+    if not fl or not fl.get("n"):
+        return []
+    over = report["stages"]["all but MediaPipe"]
+
+    def ratio(q: str) -> str:
+        return _f(over[q] / fl[q] if fl[q] > 0 and over["n"] else float("nan"), 1)
+
+    return [
+        (
+            "transport floor",
+            f"{fl['hops']} hops with no work (same runtime, colour frame first), alone for "
+            f"{_f(fl['duration_s'], 0)} s: p50 {_f(fl['p50'])}, p95 {_f(fl['p95'])}, "
+            f"p99 {_f(fl['p99'])} ms over {fl['n']} frames; all but MediaPipe is "
+            f"{ratio('p50')}× the floor at p50, {ratio('p99')}× at p99",
+        )
     ]
 
 

@@ -102,11 +102,12 @@ class Launcher:
     def stop(self, timeout_s: float = 8.0) -> None:
         """SIGTERM the services and wait; then the router; SIGKILL whatever outlives the timeout."""
         services = [n for n in self.procs if n != "router"]
-        self._terminate(services, timeout_s)
+        self.terminate(services, timeout_s)
         if "router" in self.procs:
-            self._terminate(["router"], timeout_s)
+            self.terminate(["router"], timeout_s)
 
-    def _terminate(self, names: list[str], timeout_s: float) -> None:
+    def terminate(self, names: list[str], timeout_s: float = 8.0) -> None:
+        """SIGTERM these children and wait; SIGKILL whichever outlives the timeout."""
         for name in names:
             if self.procs[name].poll() is None:
                 _signal_group(self.procs[name], signal.SIGTERM)

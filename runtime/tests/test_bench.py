@@ -12,10 +12,11 @@ import pytest
 from hyperpalm_runtime import MemoryBus, Service, ServiceRunner
 from hyperpalm_runtime.bench import summarise
 from hyperpalm_runtime.bench_collect import Collector, HealthSample, Recording, Seen
+from hyperpalm_runtime.bench_floor import floor_latencies_ms
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
 from hyperpalm_runtime.bench_report import STAGES, backlog, frame_latencies
 from hyperpalm_runtime.testing import wait_for
-from hyperpalm_schemas import EStop, HandLandmarks, Header, keys
+from hyperpalm_schemas import EStop, HandLandmarks, Header, JointTargets, keys
 from hyperpalm_schemas.samples import examples
 
 MS = 1_000_000
@@ -166,8 +167,13 @@ def test_short_bench_reports_every_stage_with_finite_numbers() -> None:
 
     # 30 s covers one loop of the 21 s demo session, so the modes and robot stages see an
     # active phase whatever the phase of the session when recording starts.
-    report = run_bench(duration_s=30.0, fps=30.0, warmup_s=3.0)
+    report = run_bench(duration_s=30.0, fps=30.0, warmup_s=3.0, floor_s=5.0)
     assert not report["dead_services"], report["log"]
+    floor = report["floor"]
+    assert floor["n"] >= 100, "the relay chain delivered frames at the camera's rate"
+    assert (
+        0.0 < floor["p50"] <= floor["p99"] < report["stages"]["end to end → joint targets"]["p99"]
+    )
     for name, _ in STAGES:
         d = report["stages"][name]
         assert d["n"] > 0, name
@@ -178,7 +184,8 @@ def test_short_bench_reports_every_stage_with_finite_numbers() -> None:
     assert math.isfinite(report["backlog"]["slope_ms_per_min"])
     assert math.isfinite(report["loop_jitter"]["gait"]["late_p99_ms"])
     assert len(report["goals"]) == 3 and all(isinstance(g["pass"], bool) for g in report["goals"])
-    assert "end to end → joint targets" in render_markdown(report)
+    markdown = render_markdown(report)
+    assert "end to end → joint targets" in markdown and "transport floor" in markdown
 
 
 def _machine() -> dict[str, object]:
@@ -203,3 +210,16 @@ def _encode(m: object) -> bytes:
     from hyperpalm_schemas import encode
 
     return encode(m)
+
+
+def test_floor_counts_each_frame_once_from_its_first_joint_targets() -> None:
+    def targets(origin: int, stamp: int) -> JointTargets:
+        header = Header(source="floor-relay4", seq=1, stamp_ns=stamp, origin_stamp_ns=origin)
+        return JointTargets(header=header, positions_rad=[0.0] * 12, commander="floor")
+
+    ms = 1_000_000
+    got = floor_latencies_ms(
+        [targets(10 * ms, 16 * ms), targets(10 * ms, 26 * ms), targets(0, 30 * ms),
+         targets(40 * ms, 45 * ms)]
+    )  # fmt: skip
+    assert sorted(got) == [5.0, 6.0], "repeats and frame-less targets do not count"
