@@ -8,6 +8,7 @@ from collections import OrderedDict
 
 import numpy as np
 
+from hyperpalm_pose.crop import crop_to_hand
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult, create_estimator
 from hyperpalm_pose.geometry import Intrinsics
 from hyperpalm_pose.settings import PoseSettings
@@ -80,11 +81,9 @@ class PoseService(Service):
         k = self.intrinsics(lm)
         uv = np.asarray(lm.points_px, dtype=np.float64)[:, :2]
         world = np.asarray(lm.world_m, dtype=np.float64) if lm.world_m is not None else None
-        depth_m = (
-            depth.metres()
-            if depth is not None and depth.depth.shape == (k.height, k.width)
-            else None
-        )
+        depth_m = None
+        if depth is not None and depth.depth.shape == (k.height, k.width):
+            uv, depth_m, k = crop_to_hand(uv, depth.depth, depth.depth_scale_m, k)
         try:
             result = self.estimator.estimate(uv, depth_m, k, world_m=world, stamp_s=stamp_ns / 1e9)
         except (
