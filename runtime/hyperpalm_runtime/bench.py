@@ -9,6 +9,8 @@ jitter and the goals with PASS/FAIL.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gzip
 import json
 import os
 import platform
@@ -37,6 +39,38 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def preemption_from(cmdline: str, config: str) -> str:
+    """The kernel's preemption model from its command line and build config: none, voluntary,
+    full, rt (or what ``preempt=`` names), "unknown" if neither says."""
+    for arg in cmdline.split():
+        if arg.startswith("preempt="):
+            return arg.split("=", 1)[1]
+    lines = set(config.splitlines())
+    for option, model in (
+        ("CONFIG_PREEMPT_RT=y", "rt"),
+        ("CONFIG_PREEMPT=y", "full"),
+        ("CONFIG_PREEMPT_VOLUNTARY=y", "voluntary"),
+        ("CONFIG_PREEMPT_NONE=y", "none"),
+    ):
+        if option in lines:
+            return model
+    return "unknown"
+
+
+def preemption_model() -> str:
+    """This kernel's preemption model, which bounds how long a SCHED_FIFO loop can wait for a
+    CPU whose task is inside kernel code."""
+    cmdline = config = ""
+    with contextlib.suppress(OSError):
+        cmdline = Path("/proc/cmdline").read_text()
+    try:
+        config = gzip.decompress(Path("/proc/config.gz").read_bytes()).decode()
+    except OSError:
+        with contextlib.suppress(OSError):
+            config = Path(f"/boot/config-{platform.release()}").read_text()
+    return preemption_from(cmdline, config)
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     model = ""
@@ -52,6 +86,7 @@ def machine() -> dict[str, Any]:
         "cpu_model": model or platform.processor(),
         "python": platform.python_version(),
         "platform": platform.platform(),
+        "preemption": preemption_model(),
     }
 
 

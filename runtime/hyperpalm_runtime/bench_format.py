@@ -104,8 +104,9 @@ def _goal_lines(report: dict[str, Any]) -> list[str]:
 
 def _machine_line(report: dict[str, Any]) -> str:
     m = report["machine"]
+    kernel = f", kernel preemption {m['preemption']}" if m.get("preemption") else ""
     return (
-        f"{m['nproc']} cores, {m['cpu_model']}, Python {m['python']}; load average "
+        f"{m['nproc']} cores, {m['cpu_model']}, Python {m['python']}{kernel}; load average "
         f"{' / '.join(_f(x, 2) for x in m['loadavg_before'])} before, "
         f"{' / '.join(_f(x, 2) for x in m['loadavg_after'])} after (1/5/15 min)"
     )

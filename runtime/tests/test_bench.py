@@ -10,7 +10,7 @@ from typing import ClassVar
 import pytest
 
 from hyperpalm_runtime import MemoryBus, Service, ServiceRunner
-from hyperpalm_runtime.bench import summarise
+from hyperpalm_runtime.bench import preemption_from, summarise
 from hyperpalm_runtime.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_runtime.bench_floor import floor_latencies_ms
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
@@ -223,3 +223,12 @@ def test_floor_counts_each_frame_once_from_its_first_joint_targets() -> None:
          targets(40 * ms, 45 * ms)]
     )  # fmt: skip
     assert sorted(got) == [5.0, 6.0], "repeats and frame-less targets do not count"
+
+
+def test_the_preemption_model_comes_from_the_command_line_then_the_build_config() -> None:
+    dynamic_none = "CONFIG_PREEMPT_BUILD=y\nCONFIG_PREEMPT_NONE=y\nCONFIG_PREEMPT_DYNAMIC=y\n"
+    assert preemption_from("console=ttyS0 quiet", dynamic_none) == "none"
+    assert preemption_from("quiet preempt=full", dynamic_none) == "full"
+    assert preemption_from("", "CONFIG_PREEMPT=y\n# CONFIG_PREEMPT_NONE is not set\n") == "full"
+    assert preemption_from("", "CONFIG_PREEMPT_RT=y\nCONFIG_PREEMPT=y\n") == "rt"
+    assert preemption_from("", "") == "unknown"

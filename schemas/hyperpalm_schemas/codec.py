@@ -6,6 +6,7 @@ Arrays are decoded with ``np.frombuffer`` over the payload, so pixels are never 
 
 from __future__ import annotations
 
+import re
 import struct
 from typing import Any, TypeVar
 
@@ -22,6 +23,9 @@ _PREFIX = struct.Struct("<4sI")
 MAX_HEADER_BYTES = 1 << 20
 _ZEROS = bytes(_ALIGN)
 M = TypeVar("M", bound=Message)
+_DTYPE = re.compile(r"[<>|=]?[biuf][1248]")
+"""Plain numeric dtypes only, as ``encode`` writes them (``a.dtype.str``): no objects, no
+structured or sub-array types, whose strings numpy would parse as code."""
 
 
 class DecodeError(ValueError):
@@ -105,6 +109,8 @@ def decode(payload: bytes | memoryview, expected: type[M]) -> M:
     arrays: list[np.ndarray] = []
     try:
         for dtype, shape, off, nbytes in header["a"]:
+            if not isinstance(dtype, str) or not _DTYPE.fullmatch(dtype):
+                raise DecodeError(f"unsupported array dtype {dtype!r}")
             dt = np.dtype(dtype)
             count = int(np.prod(shape, dtype=np.int64)) if shape else 1
             if count * dt.itemsize != nbytes or base + off + nbytes > len(payload) or off < 0:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import msgpack
 import numpy as np
 import pytest
 import zenoh
@@ -22,6 +23,7 @@ from hyperpalm_schemas import (
     encode,
     keys,
 )
+from hyperpalm_schemas.codec import _PREFIX, MAGIC
 from hyperpalm_schemas.export import SNAPSHOT_DIR, rendered
 from hyperpalm_schemas.samples import examples, same
 
@@ -136,3 +138,16 @@ def test_corrupted_payloads_raise_decode_error(cut: int, noise: bytes) -> None:
         except DecodeError:
             continue
         assert isinstance(decoded, type(message))  # a corruption that still validates is fine
+
+
+@pytest.mark.parametrize("dtype", ["01", "O", "V8", "(2,)u1", "S4", "<M8[ns]"])
+def test_an_array_table_naming_anything_but_a_plain_number_is_refused(dtype: str) -> None:
+    depth = next(m for m in examples() if isinstance(m, DepthFrame))
+    payload = encode(depth)
+    _magic, hlen = _PREFIX.unpack_from(payload, 0)
+    header = msgpack.unpackb(payload[_PREFIX.size : _PREFIX.size + hlen])
+    header["a"][0][0] = dtype  # numpy parses some of these strings as code
+    packed = msgpack.packb(header)
+    forged = _PREFIX.pack(MAGIC, len(packed)) + packed + payload[_PREFIX.size + hlen :]
+    with pytest.raises(DecodeError):
+        decode(forged, DepthFrame)
