@@ -90,6 +90,22 @@ def machine() -> dict[str, Any]:
     }
 
 
+def cpu_times() -> list[int]:
+    """The machine's CPU time counters (user … steal), from /proc/stat's first line."""
+    try:
+        return [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
+    except (OSError, ValueError):
+        return []
+
+
+def steal_percent(before: list[int], after: list[int]) -> float:
+    """Share of the CPU time between two ``cpu_times`` the hypervisor gave to other guests."""
+    if len(before) < 8 or len(after) < 8:
+        return float("nan")
+    total = sum(after) - sum(before)
+    return 100.0 * (after[7] - before[7]) / total if total > 0 else float("nan")
+
+
 def proc_cpu_s(pid: int) -> float:
     """User + system CPU seconds of a process, from /proc (NaN if gone)."""
     try:
@@ -203,7 +219,7 @@ def run_bench(
         if launcher.dead():
             raise RuntimeError(f"services exited: {launcher.dead()} (log: {log_path})")
         time.sleep(warmup_s)
-        load_before = os.getloadavg()
+        load_before, times_before = os.getloadavg(), cpu_times()
         cpu0 = {"router": proc_cpu_s(router.pid), "bench listener": time.process_time()}
         start_ns = time.time_ns()
         collector.start()
@@ -211,7 +227,7 @@ def run_bench(
         rec = collector.stop()
         stop_ns = time.time_ns()
         cpu1 = {"router": proc_cpu_s(router.pid), "bench listener": time.process_time()}
-        load_after = os.getloadavg()
+        load_after, times_after = os.getloadavg(), cpu_times()
         dead = launcher.dead()
         launcher.terminate([n for n in PIPELINE if n in launcher.procs])
         floor = measure_floor(launcher, endpoint, fps, floor_s, warmup_s) if floor_s > 0 else []
@@ -228,6 +244,7 @@ def run_bench(
         **machine(),
         "loadavg_before": [round(x, 2) for x in load_before],
         "loadavg_after": [round(x, 2) for x in load_after],
+        "steal_pct": steal_percent(times_before, times_after),
     }
     report["started_utc"] = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(start_ns / 1e9))
     report["dead_services"] = dead

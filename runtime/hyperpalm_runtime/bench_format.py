@@ -109,6 +109,7 @@ def _machine_line(report: dict[str, Any]) -> str:
         f"{m['nproc']} cores, {m['cpu_model']}, Python {m['python']}{kernel}; load average "
         f"{' / '.join(_f(x, 2) for x in m['loadavg_before'])} before, "
         f"{' / '.join(_f(x, 2) for x in m['loadavg_after'])} after (1/5/15 min)"
+        + (f"; CPU stolen by the hypervisor {_f(m['steal_pct'])} %" if "steal_pct" in m else "")
     )
 
 

@@ -10,7 +10,7 @@ from typing import ClassVar
 import pytest
 
 from hyperpalm_runtime import MemoryBus, Service, ServiceRunner
-from hyperpalm_runtime.bench import preemption_from, summarise
+from hyperpalm_runtime.bench import preemption_from, steal_percent, summarise
 from hyperpalm_runtime.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_runtime.bench_floor import floor_latencies_ms
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
@@ -232,3 +232,10 @@ def test_the_preemption_model_comes_from_the_command_line_then_the_build_config(
     assert preemption_from("", "CONFIG_PREEMPT=y\n# CONFIG_PREEMPT_NONE is not set\n") == "full"
     assert preemption_from("", "CONFIG_PREEMPT_RT=y\nCONFIG_PREEMPT=y\n") == "rt"
     assert preemption_from("", "") == "unknown"
+
+
+def test_steal_is_the_share_of_cpu_time_the_hypervisor_kept() -> None:
+    before = [100, 0, 50, 800, 0, 0, 0, 50]
+    after = [150, 0, 60, 900, 0, 0, 0, 80]  # 30 of 190 jiffies stolen
+    assert steal_percent(before, after) == 100.0 * 30 / 190
+    assert math.isnan(steal_percent([], after))
