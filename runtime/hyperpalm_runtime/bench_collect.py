@@ -52,8 +52,13 @@ class Recording:
     undecodable: int = 0
 
 
+UNHEARD = frozenset({keys.DEPTH.name, keys.ROBOT_CAMERA.name})
+"""Large payloads no figure uses: receiving them would only load the machine under test."""
+
+
 class Collector:
-    """Subscribes to every key of one robot and records headers until ``close()``."""
+    """Subscribes to every key of one robot but ``UNHEARD`` and records headers until
+    ``close()``."""
 
     def __init__(self, bus: Bus) -> None:
         self.bus = bus
@@ -62,7 +67,9 @@ class Collector:
         self._lock = threading.Lock()
         self._topics: dict[str, str | None] = {}
         self._heard: set[str] = set()
-        bus.subscribe_raw(f"{keys.ROOT}/{bus.robot}/**", self._on_raw)
+        for topic in keys.TOPICS:
+            if topic.name not in UNHEARD:
+                bus.subscribe_raw(topic.pattern(bus.robot), self._on_raw)
 
     def start(self) -> None:
         """Begin recording (after warm-up); messages before this only show liveness."""

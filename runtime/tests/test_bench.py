@@ -121,6 +121,7 @@ def test_collector_records_headers_of_real_payloads() -> None:
         {keys.HEALTH.name} if rec.health else set()
     )
     assert heard == col.heard()
+    assert keys.COLOR.name in heard and keys.DEPTH.name not in heard, "depth is never received"
     lm = rec.seen[keys.LANDMARKS.name][0]
     sample = next(m for m in msgs if isinstance(m, HandLandmarks))
     assert lm.origin_ns == sample.header.origin_stamp_ns
