@@ -105,6 +105,6 @@ def test_docker_compose_validates_the_file() -> None:
 
 def test_the_real_time_loops_may_raise_their_priority() -> None:
     services = _compose()["services"]
-    for name in ("camera", "gesture", "pose", "modes", "gait", "servo_bridge"):
+    for name in ("camera", "pose", "modes", "gait", "servo_bridge"):
         assert "SYS_NICE" in services[name].get("cap_add", []), name
         assert int(services[name]["ulimits"]["rtprio"]) >= 20, name

@@ -24,11 +24,6 @@ from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
 
 log = logging.getLogger("hyperpalm.gesture")
 
-REALTIME_PRIORITY = 5
-"""SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
-the loop that hands frames to MediaPipe and publishes its result; MediaPipe's own
-inference threads stay ordinary, so only the work around the landmarker jumps the queue."""
-
 
 def frame_pixels(frame: ColorFrame) -> npt.NDArray[np.uint8]:
     """The BGR image of a frame, decoding JPEG if needed."""
@@ -150,10 +145,13 @@ def _tuples(a: npt.NDArray[np.float64]) -> list[tuple[float, float, float]]:
 
 
 def main() -> None:
-    """Process entry point (``python -m hyperpalm_gesture``)."""
+    """Process entry point (``python -m hyperpalm_gesture``).
+
+    The loop stays at ordinary priority: MediaPipe does half a core of inference on the calling
+    thread, and at SCHED_FIFO it crowded out the ordinary threads around it. In six interleaved
+    A/B pairs of ``hyperpalm bench`` it gave the gait's jitter p99 0.43-1.94 ms (3 of 6 within
+    1 ms) against 0.26-1.00 ms ordinary (6 of 6), with no gain in latency."""
     try:
-        run_service(
-            lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings(), REALTIME_PRIORITY
-        )
+        run_service(lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings())
     except BundleMissingError as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")
