@@ -123,7 +123,7 @@ def summarise(
     stages = {name: {**br.dist(v for _, v in lat[name]), "what": what} for name, what in br.STAGES}
     span_s = (stop_ns - start_ns) / 1e9
     e2e = lat["end to end → joint targets"]
-    back = br.backlog(e2e or lat["camera → gesture"], span_s)
+    back = br.backlog(e2e or lat["camera → gesture"], span_s, 1000.0 / fps)
     cpu = {name: br.cpu_percent(rec.health.get(name, [])) for name in PIPELINE}
     cpu.update(extra_cpu)
     jitter = {n: br.loop_jitter(rec.health.get(n, []), start_ns) for n in ("gait", "servo_bridge")}

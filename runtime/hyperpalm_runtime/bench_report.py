@@ -141,8 +141,15 @@ def slope_ms_per_min(points: list[tuple[int, float]]) -> float:
     return float((t * (y - y.mean())).sum() / denom) if denom > 0 else float("nan")
 
 
-def backlog(points: list[tuple[int, float]], span_s: float) -> dict[str, Any]:
-    """Does latency grow over the run? The fitted rise over the whole run, and halves' medians."""
+def backlog(
+    points: list[tuple[int, float]], span_s: float, frame_interval_ms: float = 1000.0 / 30.0
+) -> dict[str, Any]:
+    """Does latency grow over the run? The fitted rise over the whole run, and halves' medians.
+
+    A queue that gains a frame makes every later frame wait one more frame interval, so the
+    latency is called growing when the fitted rise exceeds a frame interval (and a fifth of
+    the median). Smaller rises come from the demo script's 21 s loop, which a run rarely spans
+    a whole number of times: they move both ways from run to run."""
     slope = slope_ms_per_min(points)
     ys = [p[1] for p in sorted(points)]
     half = len(ys) // 2
@@ -150,8 +157,7 @@ def backlog(points: list[tuple[int, float]], span_s: float) -> dict[str, Any]:
     second = float(np.median(ys[half:])) if half else float("nan")
     rise = slope * span_s / 60.0 if math.isfinite(slope) else float("nan")
     p50 = float(np.median(ys)) if ys else float("nan")
-    # Growing: the fitted rise over the run is over 5 ms and over a fifth of the median.
-    growing = bool(math.isfinite(rise) and rise > max(5.0, 0.2 * p50))
+    growing = bool(math.isfinite(rise) and rise > max(frame_interval_ms, 0.2 * p50))
     return {
         "slope_ms_per_min": slope,
         "rise_over_run_ms": rise,

@@ -92,10 +92,14 @@ def test_report_counts_drops_cpu_and_judges_goals() -> None:
 
 
 def test_growing_latency_is_a_backlog() -> None:
-    lat = frame_latencies(scripted(growth_ms=0.5))
+    lat = frame_latencies(scripted(growth_ms=1.0))  # a frame interval more every 33 frames
     points = lat["end to end → joint targets"]
-    assert backlog(points, span_s=2.0)["growing"]
+    assert backlog(points, span_s=2.0, frame_interval_ms=33.0)["growing"]
     assert not backlog(frame_latencies(scripted())["end to end → joint targets"], 2.0)["growing"]
+    # The demo loop's ups and downs over 2.9 loops fit a small slope either way: not a queue.
+    wavy = [(i * 33 * MS, 25.0 - 12.0 * math.sin(2 * math.pi * i / 636)) for i in range(1818)]
+    assert backlog(wavy, span_s=60.0)["rise_over_run_ms"] > 5.0
+    assert not backlog(wavy, span_s=60.0, frame_interval_ms=33.3)["growing"]
 
 
 def test_json_safe_replaces_nan() -> None:
