@@ -4,19 +4,16 @@ relies on, and (integration, slow) a short real run that must report every stage
 from __future__ import annotations
 
 import math
-import threading
-from typing import ClassVar
 
 import pytest
 
-from hyperpalm_runtime import MemoryBus, Service, ServiceRunner
+from hyperpalm_runtime import MemoryBus
 from hyperpalm_runtime.bench import preemption_from, steal_percent, summarise
 from hyperpalm_runtime.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_runtime.bench_floor import floor_latencies_ms
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
 from hyperpalm_runtime.bench_report import STAGES, backlog, frame_latencies
-from hyperpalm_runtime.testing import wait_for
-from hyperpalm_schemas import EStop, HandLandmarks, Header, JointTargets, keys
+from hyperpalm_schemas import HandLandmarks, Header, JointTargets, keys
 from hyperpalm_schemas.samples import examples
 
 MS = 1_000_000
@@ -130,39 +127,6 @@ def test_collector_records_headers_of_real_payloads() -> None:
     sample = next(m for m in msgs if isinstance(m, HandLandmarks))
     assert lm.origin_ns == sample.header.origin_stamp_ns
     assert lm.frame_seq == sample.frame_seq
-
-
-class Slow(Service):
-    """A fixed-rate service whose period is far longer than the test."""
-
-    name = "slow"
-    rate_hz: ClassVar[float | None] = 0.01
-    tick_on_input = True
-
-    def __init__(self, bus: MemoryBus) -> None:
-        super().__init__(bus)
-        self.events = bus.events(keys.ESTOP)
-        self.seen: list[str] = []
-
-    def tick(self, now_ns: int) -> None:
-        self.seen += [e.reason for e in self.events.drain()]
-
-
-def test_tick_on_input_ticks_between_scheduled_ticks_and_records_durations() -> None:
-    bus = MemoryBus()
-    svc = Slow(bus)
-    runner = ServiceRunner(svc, health_period_s=1000.0)
-    thread = threading.Thread(target=runner.run)
-    thread.start()
-    try:
-        assert wait_for(lambda: bool(bus.alive("hyperpalm/hp1/alive/*")), timeout_s=5)
-        bus.publish(keys.ESTOP, EStop(header=Header.make("t", 1), reason="now"))
-        assert wait_for(lambda: svc.seen == ["now"], timeout_s=10)
-    finally:
-        runner.stop()
-        thread.join(timeout=5)
-    assert svc.stats.ticks == 0, "the first scheduled tick is 100 s away; input ticks are extra"
-    assert len(svc.stats.durations_s) >= 1 and svc.stats.duration_ms(99.0) >= 0.0
 
 
 @pytest.mark.integration

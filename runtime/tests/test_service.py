@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -69,38 +71,56 @@ def test_settings_from_env_and_toml(tmp_path: Path, monkeypatch: pytest.MonkeyPa
         RuntimeSettings()
 
 
-class Gated(Service):
-    """A fixed-rate service with a scheduled tick far beyond the test; some inputs wake it."""
+class Slow(Service):
+    """A fixed-rate service whose first scheduled tick is far beyond the test."""
 
-    name = "gated"
+    name = "slow"
     rate_hz = 0.01
     tick_on_input = True
 
-    def __init__(self, bus: MemoryBus) -> None:
+    def __init__(self, bus: MemoryBus, pairs_only: bool = False) -> None:
         super().__init__(bus)
         self.events = bus.events(keys.ESTOP)
+        self.pairs_only = pairs_only
         self.seen: list[str] = []
 
     def wants_early_tick(self) -> bool:
-        return len(self.events) >= 2  # act on pairs only
+        return not self.pairs_only or len(self.events) >= 2
 
     def tick(self, now_ns: int) -> None:
         self.seen += [e.reason for e in self.events.drain()]
 
 
-def test_an_input_the_service_declines_waits_for_the_scheduled_tick() -> None:
-    bus = MemoryBus()
-    svc = Gated(bus)
+@contextlib.contextmanager
+def running(svc: Service) -> Iterator[MemoryBus]:
+    """The service in its runner on a thread, alive on its MemoryBus; stopped on exit."""
     runner = ServiceRunner(svc, health_period_s=1000.0)
     thread = threading.Thread(target=runner.run)
     thread.start()
+    bus = svc.bus
+    assert isinstance(bus, MemoryBus)
     try:
         assert wait_for(lambda: bool(bus.alive("hyperpalm/hp1/alive/*")), timeout_s=5)
+        yield bus
+    finally:
+        runner.stop()
+        thread.join(timeout=5)
+
+
+def test_tick_on_input_ticks_between_scheduled_ticks_and_records_durations() -> None:
+    svc = Slow(MemoryBus())
+    with running(svc) as bus:
+        bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="now"))
+        assert wait_for(lambda: svc.seen == ["now"], timeout_s=10)
+    assert svc.stats.ticks == 0, "the first scheduled tick is 100 s away; input ticks are extra"
+    assert len(svc.stats.durations_s) >= 1 and svc.stats.duration_ms(99.0) >= 0.0
+
+
+def test_an_input_the_service_declines_waits_for_the_scheduled_tick() -> None:
+    svc = Slow(MemoryBus(), pairs_only=True)
+    with running(svc) as bus:
         bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="a"))
         assert not wait_for(lambda: bool(svc.seen), timeout_s=0.3), "declined: no early tick"
         bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="b"))
         assert wait_for(lambda: svc.seen == ["a", "b"], timeout_s=5)
-    finally:
-        runner.stop()
-        thread.join(timeout=5)
     assert svc.stats.ticks == 0
