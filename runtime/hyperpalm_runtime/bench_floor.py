@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from hyperpalm_runtime.bench_collect import Seen
+from hyperpalm_runtime.bench_report import first_by_origin
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
@@ -48,9 +50,8 @@ class Source(Service):
 
     name = "floor-source"
 
-    def __init__(self, bus: Bus, fps: float) -> None:
+    def __init__(self, bus: Bus) -> None:
         super().__init__(bus)
-        self.rate = fps
         self.image = np.zeros((480, 640, 3), dtype=np.uint8)
 
     def tick(self, now_ns: int) -> None:
@@ -94,12 +95,8 @@ def relay(n: int) -> type[Relay]:
 
 def floor_latencies_ms(targets: list[JointTargets]) -> list[float]:
     """Capture to joint targets, per frame (the first joint targets carrying each origin)."""
-    first: dict[int, int] = {}
-    for t in targets:
-        origin = t.header.origin_stamp_ns
-        if origin > 0 and (origin not in first or t.header.stamp_ns < first[origin]):
-            first[origin] = t.header.stamp_ns
-    return [(stamp - origin) / 1e6 for origin, stamp in first.items()]
+    seen = [Seen(0, t.header.stamp_ns, t.header.origin_stamp_ns, t.header.seq) for t in targets]
+    return [(s.stamp_ns - origin) / 1e6 for origin, s in first_by_origin(seen).items()]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -110,8 +107,8 @@ def main(argv: list[str] | None = None) -> None:
     os.environ["HYPERPALM_ROBOT"] = ROBOT
     settings = RuntimeSettings()
     if args.role == 0:
-        Source.rate_hz = args.fps
-        run_service(lambda bus: Source(bus, args.fps), settings, PRIORITY)
+        Source.rate_hz = args.fps  # the camera's rate, one process per role
+        run_service(Source, settings, PRIORITY)
     else:
         run_service(lambda bus: relay(args.role)(bus, args.role), settings, PRIORITY)
 

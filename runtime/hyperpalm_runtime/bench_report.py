@@ -61,7 +61,7 @@ def dist(values: Iterable[float]) -> dict[str, float]:
     }
 
 
-def _first_by_origin(items: list[Seen]) -> dict[int, Seen]:
+def first_by_origin(items: list[Seen]) -> dict[int, Seen]:
     """The earliest message per origin stamp (0 = derived from no frame, skipped)."""
     out: dict[int, Seen] = {}
     for s in items:
@@ -76,7 +76,7 @@ def _ms(ns: int) -> float:
 
 def frame_latencies(rec: Recording) -> dict[str, list[tuple[int, float]]]:
     """Per stage, (origin stamp, latency ms) for every frame that reached it."""
-    by = {name: _first_by_origin(rec.seen.get(name, [])) for name in _TOPICS}
+    by = {name: first_by_origin(rec.seen.get(name, [])) for name in _TOPICS}
     color, lm, ge, po, cmd, tgt, st = (by[name] for name in _TOPICS)
     out: dict[str, list[tuple[int, float]]] = {name: [] for name, _ in STAGES}
 
