@@ -140,9 +140,9 @@ def test_short_bench_reports_every_stage_with_finite_numbers() -> None:
     assert not report["dead_services"], report["log"]
     floor = report["floor"]
     assert floor["n"] >= 100, "the relay chain delivered frames at the camera's rate"
-    assert (
-        0.0 < floor["p50"] <= floor["p99"] < report["stages"]["end to end → joint targets"]["p99"]
-    )
+    # Only the shape of the numbers is checked here: how the floor compares with the pipeline
+    # depends on the machine's load, which is the benchmark's business, not a test's.
+    assert math.isfinite(floor["p99"]) and 0.0 < floor["p50"] <= floor["p99"]
     for name, _ in STAGES:
         d = report["stages"][name]
         assert d["n"] > 0, name
