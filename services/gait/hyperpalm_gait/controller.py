@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperpalm_gait.balance import Balance, Measured
 from hyperpalm_gait.gait import GaitParams, TrotGait
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths
@@ -48,6 +49,7 @@ class GaitController:
         walk_reach_m: float = 0.195,
         speed_fraction: float = 0.8,
         walk_tilt_rad: float = 0.15,
+        balance: Balance | None = None,
     ) -> None:
         self.robot = robot
         self.gait = TrotGait(params, robot)
@@ -56,6 +58,8 @@ class GaitController:
         self.walk_reach_m = walk_reach_m
         self.walk_tilt_rad = walk_tilt_rad
         self.max_joint_speed_rps = speed_fraction * robot.servo.no_load_speed_rps
+        self.balance = balance
+        """Body-attitude feedback, used on ticks that bring a measurement; None: open loop."""
         self._q: np.ndarray | None = None
         self.unreachable = 0
         """Ticks on which some foot target was clamped to the workspace."""
@@ -68,8 +72,17 @@ class GaitController:
     def walking(self) -> bool:
         return self.gait.walking
 
-    def step(self, dt: float, velocity: np.ndarray, pose: np.ndarray) -> np.ndarray:
-        """Advance dt seconds towards ``velocity`` (vx, vy, yaw rate) and ``pose`` (6,)."""
+    def step(
+        self,
+        dt: float,
+        velocity: np.ndarray,
+        pose: np.ndarray,
+        measured: Measured | None = None,
+    ) -> np.ndarray:
+        """Advance dt seconds towards ``velocity`` (vx, vy, yaw rate) and ``pose`` (6,).
+
+        ``measured`` is the body's current tilt and velocity if known; without it (or without
+        a Balance) the legs run open loop."""
         dt = float(np.clip(dt, 0.0, 0.1))
         target = clamp_pose(np.asarray(pose, dtype=float), self.robot)
         velocity = np.nan_to_num(np.asarray(velocity, dtype=float), nan=0.0)
@@ -78,8 +91,10 @@ class GaitController:
             target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
             target = self._within_walk_reach(target)
         self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
-        feet = self.gait.step(dt, velocity * self._crouch_scale())
-        q, ok = body_ik_rolling(feet, self.pose[:3], self.pose[3:], self.robot)
+        rpy = self._balanced(measured)
+        scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
+        feet = self.gait.step(dt, velocity * scale)
+        q, ok = body_ik_rolling(feet, self.pose[:3], rpy, self.robot)
         if not ok:
             self.unreachable += 1
         if self._q is not None:
@@ -91,6 +106,20 @@ class GaitController:
                 q = self._q + np.clip(q - self._q, -step, step)
         self._q = q
         return q
+
+    def _balanced(self, measured: Measured | None) -> np.ndarray:
+        """The body orientation for the IK, corrected by the balance feedback; it also sets
+        the trot's foot placement."""
+        rpy = self.pose[3:].copy()
+        if self.balance is None or measured is None:
+            if self.balance is not None:
+                self.balance.reset()
+            self.gait.placement = np.zeros(2)
+            return rpy
+        self.balance.update(measured, self.pose[3:5], self.gait.velocity[:2])
+        rpy[:2] += self.balance.tilt_correction
+        self.gait.placement = self.balance.placement.copy() if self.gait.walking else np.zeros(2)
+        return rpy
 
     def _crouch_scale(self) -> float:
         """Slow the walk in proportion to the shortest leg span below the nominal stance.

@@ -80,6 +80,8 @@ class TrotGait:
         self.walking = False
         self.velocity = np.zeros(3)
         """Smoothed (vx, vy, yaw rate) actually being walked."""
+        self.placement = np.zeros(2)
+        """Extra (x, y) offset of every touchdown, from the balance feedback (m)."""
 
     def _clamp(self, command: np.ndarray) -> np.ndarray:
         p = self.params
@@ -113,6 +115,7 @@ class TrotGait:
         half = 0.5 * self.params.stance_s
         target[:, 0] += (vx - wz * ny) * half
         target[:, 1] += (vy + wz * nx) * half
+        target[:, :2] += self.placement
         return target
 
     def step(self, dt: float, command: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ import socket
 
 import numpy as np
 
+from hyperpalm_gait.balance import Balance, Measured, measured_from
 from hyperpalm_gait.controller import GaitController
 from hyperpalm_gait.gait import GaitParams
 from hyperpalm_gait.settings import GaitSettings
@@ -59,8 +60,12 @@ class GaitService(Service):
             walk_reach_m=self.settings.walk_reach_m,
             speed_fraction=self.settings.joint_speed_fraction,
             walk_tilt_rad=self.settings.walk_tilt_rad,
+            balance=Balance() if self.settings.balance else None,
         )
         self._commands = bus.latest(keys.BODY_COMMAND)
+        # Read on the scheduled ticks only: the bridge's 100 Hz states must not wake the loop.
+        self._body_states = bus.latest(keys.BODY_STATE, wake=False)
+        self._body: Measured | None = None
         self._command: BodyCommand | None = None
         self._expires_ns = 0
         self._last_ns: int | None = None
@@ -114,6 +119,19 @@ class GaitService(Service):
         velocity = np.array([cmd.vx_mps, cmd.vy_mps, cmd.yaw_rate_rps])
         return velocity, pose, cmd.header.origin_stamp_ns
 
+    def _measured(self, now_ns: int) -> Measured | None:
+        """The newest body state while it is fresh, for the balance feedback."""
+        state = self._body_states.take()
+        if state is not None and not state.fallen:
+            self._body = measured_from(state.euler_deg, state.velocity_mps, state.header.stamp_ns)
+        elif state is not None:
+            self._body = None  # fallen: no correction can help, and it would thrash the legs
+        body = self._body
+        max_age_ns = self.settings.body_state_max_age_ms * 1e6
+        if body is None or abs(now_ns - body.stamp_ns) > max_age_ns:
+            return None
+        return body
+
     def tick(self, now_ns: int) -> None:
         period = 1.0 / float(self.rate_hz or 100.0)
         dt = period if self._last_ns is None else (now_ns - self._last_ns) / 1e9
@@ -121,7 +139,7 @@ class GaitService(Service):
         # A stalled loop must not make the feet jump: never integrate more than 3 periods.
         dt = float(np.clip(dt, 0.0, 3 * period))
         velocity, pose, origin = self._targets(now_ns)
-        q = self.controller.step(dt, velocity, pose)
+        q = self.controller.step(dt, velocity, pose, self._measured(now_ns))
         self.bus.publish(
             keys.JOINT_TARGETS,
             JointTargets(

@@ -44,6 +44,17 @@ class GaitSettings(HyperpalmSettings):
     yaw_accel_rps2: float = Field(default=3.0, gt=0.0)
     pose_rate_mps: float = Field(default=0.15, gt=0.0, description="body shift slew")
     pose_rate_rps: float = Field(default=1.0, gt=0.0, description="body tilt slew")
+    balance: bool = Field(
+        default=True,
+        description="close the loop on the measured body state (robot/body_state) while it "
+        "is fresh: level the body through the legs and step under it; open loop without one",
+    )
+    body_state_max_age_ms: float = Field(
+        default=50.0,
+        gt=0.0,
+        le=500.0,
+        description="older body states are not used (the bridge and gait share the robot's clock)",
+    )
     max_command_age_ms: float = Field(
         default=1000.0,
         ge=0.0,

@@ -14,7 +14,7 @@ import numpy as np
 from hyperpalm_gait.service import GaitService
 from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_schemas import BodyCommand, Header, keys
+from hyperpalm_schemas import BodyCommand, BodyState, Header, keys
 
 
 @dataclass
@@ -50,11 +50,28 @@ class SimLoop:
         header = Header(source="test", seq=self._seq, stamp_ns=self.now_ns)
         self.bus.publish(keys.BODY_COMMAND, BodyCommand(header=header, ttl_ms=ttl_ms, **fields))
 
+    def publish_body_state(self) -> None:
+        """The sim's body state, as the servo bridge's sim driver publishes it every tick."""
+        self._seq += 1
+        p, q, v = self.sim.body_position(), self.sim.body_quaternion(), self.sim.body_velocity()
+        roll, pitch, yaw = np.degrees(self.sim.body_rpy())
+        self.bus.publish(
+            keys.BODY_STATE,
+            BodyState(
+                header=Header(source="sim", seq=self._seq, stamp_ns=self.now_ns),
+                position_m=(float(p[0]), float(p[1]), float(p[2])),
+                quaternion_wxyz=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+                euler_deg=(float(roll), float(pitch), float(yaw)),
+                velocity_mps=(float(v[0]), float(v[1]), float(v[2])),
+            ),
+        )
+
     def run(self, seconds: float, **command: Any) -> None:
         """Run ``seconds`` of simulated time, repeating ``command`` every tick if given."""
         for _ in range(round(seconds / self.period_s)):
             if command:
                 self.command(**command)
+            self.publish_body_state()
             self.service.tick(self.now_ns)
             targets = self._targets.take()
             if targets is not None:
@@ -69,6 +86,40 @@ class SimLoop:
     def fallen(self) -> bool:
         rpy = self.sim.body_rpy()
         return bool(self.sim.body_position()[2] < 0.08 or np.max(np.abs(rpy[:2])) > 0.8)
+
+
+def harsh_command(rng: np.random.Generator) -> dict[str, Any]:
+    """A random body command from the whole envelope, a stop one time in five: the stress
+    that tipped the open-loop trot (vx ±0.3, vy ±0.2, turn ±1, tilts ±0.3 rad, z ±0.05 m)."""
+    if rng.random() < 0.2:
+        return {"stop": True}
+    return {
+        "vx_mps": float(rng.uniform(-0.3, 0.3)),
+        "vy_mps": float(rng.uniform(-0.2, 0.2)),
+        "yaw_rate_rps": float(rng.uniform(-1.0, 1.0)),
+        "roll_rad": float(rng.uniform(-0.3, 0.3)),
+        "pitch_rad": float(rng.uniform(-0.3, 0.3)),
+        "yaw_rad": float(rng.uniform(-0.3, 0.3)),
+        "z_m": float(rng.uniform(-0.05, 0.05)),
+    }
+
+
+def survive_harsh_commands(
+    seed: int, seconds: float, settings: GaitSettings | None = None, hold_s: float = 2.0
+) -> tuple[float | None, float]:
+    """Drive a new SimLoop with a harsh command every ``hold_s``; (fell at s or None, max
+    roll/pitch in degrees). Stops at a fall."""
+    rng = np.random.default_rng(seed)
+    loop = SimLoop(settings)
+    loop.run(1.0, stop=True)
+    fell_at = None
+    for i in range(round(seconds / hold_s)):
+        loop.run(hold_s, **harsh_command(rng))
+        if loop.fallen():
+            fell_at = hold_s * (i + 1)
+            break
+    _, _, rpy = loop.trace.arrays()
+    return fell_at, float(np.degrees(np.abs(rpy[:, :2]).max()))
 
 
 POSE_SEQUENCE: tuple[tuple[str, dict[str, float]], ...] = (

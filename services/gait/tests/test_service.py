@@ -171,3 +171,47 @@ def test_a_new_frame_or_a_stop_is_obeyed_at_once_but_repeats_wait_for_the_tick()
     rig.tick()
     rig.command(origin=2, stop=True)
     assert rig.service.wants_early_tick(), "a stop"
+
+
+def _body_state(rig: Rig, roll_deg: float, age_ms: float = 0.0, fallen: bool = False) -> None:
+    from hyperpalm_schemas import BodyState
+
+    header = Header(source="bridge", seq=rig.seq, stamp_ns=rig.now - int(age_ms * 1e6))
+    rig.seq += 1
+    rig.bus.publish(
+        keys.BODY_STATE,
+        BodyState(
+            header=header,
+            position_m=(0.0, 0.0, 0.2),
+            quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
+            euler_deg=(roll_deg, 0.0, 0.0),
+            fallen=fallen,
+        ),
+    )
+
+
+def test_a_fresh_body_state_levels_the_body_and_a_stale_or_fallen_one_is_ignored() -> None:
+    open_loop = Rig(balance=False)
+    _body_state(open_loop, roll_deg=5.0)
+    stance = np.array(open_loop.tick(30).positions_rad)
+
+    rig = Rig()
+    for _ in range(30):
+        _body_state(rig, roll_deg=5.0)
+        leaning = np.array(rig.tick().positions_rad)
+    assert np.max(np.abs(leaning - stance)) > 0.01, "the legs push a 5° roll back"
+    assert rig.service.controller.balance is not None
+    assert rig.service.controller.balance.tilt_correction[0] < 0.0
+
+    for age_ms, fallen in ((200.0, False), (0.0, True)):
+        rig = Rig()
+        _body_state(rig, roll_deg=5.0, age_ms=age_ms, fallen=fallen)
+        np.testing.assert_allclose(rig.tick(30).positions_rad, stance, atol=1e-9)
+
+    rig = Rig(body_state_max_age_ms=50.0)
+    _body_state(rig, roll_deg=5.0)
+    rig.tick(3)
+    assert rig.service.controller.balance is not None
+    assert rig.service.controller.balance.tilt_correction[0] < 0.0
+    rig.tick(10)  # 100 ms with no new state: back to open loop
+    np.testing.assert_allclose(rig.tick().positions_rad, stance, atol=1e-6)

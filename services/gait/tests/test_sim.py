@@ -1,4 +1,5 @@
-"""The gait closed around the MuJoCo robot: walking, turning and body-pose tracking."""
+"""The gait closed around the MuJoCo robot: walking, turning, body-pose tracking, and staying up
+under harsh commands."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 pytest.importorskip("mujoco")
 
-from hyperpalm_gait.simloop import SimLoop, track_poses
+from hyperpalm_gait.settings import GaitSettings
+from hyperpalm_gait.simloop import SimLoop, survive_harsh_commands, track_poses
 
 pytestmark = pytest.mark.slow
 MAX_TILT_DEG = 4.0
@@ -57,3 +59,12 @@ def test_body_pose_tracks_tilts_and_shifts() -> None:
     for row in rows:
         assert row.rotation_deg < 2.0, row.name
         assert row.translation_mm < 15.0, row.name
+
+
+@pytest.mark.parametrize("seed", [101, 102, 103])
+def test_stays_up_under_harsh_random_commands(seed: int) -> None:
+    # Full-envelope walk + sidestep + turn + tilt, a new draw every 2 s: the open-loop trot
+    # fell in 14 of 16 of these seeds (services/gait/benchmarks/stress.py).
+    fell_at, max_tilt_deg = survive_harsh_commands(seed, 30.0, GaitSettings(commander="test"))
+    assert fell_at is None
+    assert max_tilt_deg < 20.0

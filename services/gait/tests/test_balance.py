@@ -1,0 +1,73 @@
+"""Body-attitude feedback: the legs push a tilted body back, and the feet step under a drift."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hyperpalm_gait.balance import Balance, BalanceGains, Measured, measured_from
+
+MS = 1_000_000
+
+
+def measured(
+    roll: float = 0.0, pitch: float = 0.0, vx: float = 0.0, vy: float = 0.0, t_ms: int = 0
+) -> Measured:
+    return Measured(np.array([roll, pitch]), np.array([vx, vy]), t_ms * MS)
+
+
+def test_a_body_tilted_past_the_command_is_tilted_back() -> None:
+    b = Balance()
+    b.update(measured(roll=0.05, pitch=-0.03), desired_tilt=np.zeros(2), walked=np.zeros(2))
+    assert b.tilt_correction[0] < 0.0 < b.tilt_correction[1]
+    on_target = Balance()
+    on_target.update(measured(roll=0.1), desired_tilt=np.array([0.1, 0.0]), walked=np.zeros(2))
+    np.testing.assert_allclose(on_target.tilt_correction, 0.0, atol=1e-12)
+
+
+def test_a_body_tipping_fast_is_damped_before_it_is_far_off() -> None:
+    b = Balance()
+    for i in range(5):  # rolling at 1 rad/s, at 100 Hz, still within 0.04 rad
+        b.update(measured(roll=0.01 * i, t_ms=10 * i), np.zeros(2), np.zeros(2))
+    still = Balance()
+    still.update(measured(roll=0.04), np.zeros(2), np.zeros(2))
+    assert b.tilt_correction[0] < still.tilt_correction[0] < 0.0
+
+
+def test_corrections_are_capped() -> None:
+    gains = BalanceGains()
+    b = Balance(gains)
+    b.update(measured(roll=1.0, pitch=-1.0, vx=2.0, vy=-2.0), np.zeros(2), np.zeros(2))
+    assert np.all(np.abs(b.tilt_correction) <= gains.tilt_limit_rad + 1e-12)
+    assert np.all(np.abs(b.placement) <= gains.placement_limit_m + 1e-12)
+
+
+def test_a_drifting_body_is_caught_by_stepping_into_the_drift() -> None:
+    b = Balance()
+    b.update(measured(vx=0.25, vy=-0.1), np.zeros(2), walked=np.array([0.2, 0.0]))
+    assert b.placement[0] > 0.0 > b.placement[1]
+    b.update(measured(vx=0.2, t_ms=10), np.zeros(2), walked=np.array([0.2, 0.0]))
+    np.testing.assert_allclose(b.placement, 0.0, atol=1e-12)
+
+
+def test_a_repeated_measurement_does_not_read_as_a_standstill() -> None:
+    b = Balance()
+    b.update(measured(roll=0.0, t_ms=0), np.zeros(2), np.zeros(2))
+    b.update(measured(roll=0.01, t_ms=10), np.zeros(2), np.zeros(2))
+    first = b.tilt_correction.copy()
+    b.update(measured(roll=0.01, t_ms=10), np.zeros(2), np.zeros(2))  # same state, next tick
+    np.testing.assert_allclose(b.tilt_correction, first)
+
+
+def test_velocity_is_turned_into_the_body_frame() -> None:
+    m = measured_from((0.0, 0.0, 90.0), (0.0, 0.3, 0.0), stamp_ns=1)
+    np.testing.assert_allclose(m.velocity_mps, [0.3, 0.0], atol=1e-12)
+    m = measured_from((10.0, -5.0, 0.0), (0.1, 0.0, 0.0), stamp_ns=1)
+    np.testing.assert_allclose(m.tilt_rad, np.radians([10.0, -5.0]))
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_measurements_give_finite_corrections(bad: float) -> None:
+    b = Balance()
+    b.update(measured(roll=bad, vx=bad), np.zeros(2), np.zeros(2))
+    assert np.all(np.isfinite(b.tilt_correction)) and np.all(np.isfinite(b.placement))
