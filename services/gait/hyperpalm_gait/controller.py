@@ -67,6 +67,10 @@ class GaitController:
         """Ticks on which a joint would have moved faster than max_joint_speed_rps."""
         self.lowered = 0
         """Ticks on which the body was lowered to keep walking legs off full reach."""
+        self.balanced = 0
+        """Ticks steered by a fresh body state (the rest ran open loop)."""
+        self.slowed = 0
+        """Ticks on which the balance governor slowed the walk."""
 
     @property
     def walking(self) -> bool:
@@ -117,6 +121,8 @@ class GaitController:
             self.gait.placement = np.zeros(2)
             return rpy
         self.balance.update(measured, self.pose[3:5], self.gait.velocity[:2])
+        self.balanced += 1
+        self.slowed += self.balance.speed_scale < 1.0
         rpy[:2] += self.balance.tilt_correction
         self.gait.placement = self.balance.placement.copy() if self.gait.walking else np.zeros(2)
         return rpy

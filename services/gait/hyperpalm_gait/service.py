@@ -154,6 +154,7 @@ class GaitService(Service):
         detail = (
             f"walking={c.walking} unreachable_ticks={c.unreachable} expired={self.expired}"
             f" speed_limited_ticks={c.speed_limited} lowered_ticks={c.lowered}"
+            f" balanced_ticks={c.balanced} slowed_ticks={c.slowed}"
         )
         return HealthStatus.OK, detail
 
