@@ -95,7 +95,8 @@ class GaitController:
             target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
             target = self._within_walk_reach(target)
         self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
-        rpy = self._balanced(measured)
+        moving = bool(np.max(np.abs(velocity)) > self.gait.params.start_threshold)
+        rpy = self._balanced(measured, moving)
         scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
         feet = self.gait.step(dt, velocity * scale)
         q, ok = body_ik_rolling(feet, self.pose[:3], rpy, self.robot)
@@ -111,9 +112,10 @@ class GaitController:
         self._q = q
         return q
 
-    def _balanced(self, measured: Measured | None) -> np.ndarray:
+    def _balanced(self, measured: Measured | None, moving: bool) -> np.ndarray:
         """The body orientation for the IK, corrected by the balance feedback; it also sets
-        the trot's foot placement."""
+        the trot's foot placement while a walk is commanded. Not when stopping: the feet must
+        come home for the trot to end, and a standing body's sway would keep it stepping."""
         rpy = self.pose[3:].copy()
         if self.balance is None or measured is None:
             if self.balance is not None:
@@ -124,7 +126,8 @@ class GaitController:
         self.balanced += 1
         self.slowed += self.balance.speed_scale < 1.0
         rpy[:2] += self.balance.tilt_correction
-        self.gait.placement = self.balance.placement.copy() if self.gait.walking else np.zeros(2)
+        place = self.gait.walking and moving
+        self.gait.placement = self.balance.placement.copy() if place else np.zeros(2)
         return rpy
 
     def _crouch_scale(self) -> float:

@@ -68,3 +68,22 @@ def test_stays_up_under_harsh_random_commands(seed: int) -> None:
     fell_at, max_tilt_deg = survive_harsh_commands(seed, 30.0, GaitSettings(commander="test"))
     assert fell_at is None
     assert max_tilt_deg < 20.0
+
+
+def test_a_stop_after_a_walk_ends_the_trot_and_the_legs_come_to_rest() -> None:
+    loop = SimLoop()
+    sent: list[np.ndarray] = []
+    set_targets = loop.sim.set_targets
+
+    def record(q: np.ndarray) -> None:
+        sent.append(np.array(q))
+        set_targets(q)
+
+    loop.sim.set_targets = record  # type: ignore[method-assign]
+    loop.run(1.0, stop=True)
+    loop.run(3.0, vx_mps=0.2, vy_mps=0.05, yaw_rate_rps=0.3)
+    assert loop.service.controller.walking
+    loop.run(3.0, stop=True)
+    assert not loop.service.controller.walking, "the body's sway must not keep it stepping"
+    last_second = np.array(sent[-100:])
+    assert np.abs(np.diff(last_second, axis=0)).max() < 1e-3  # rad per tick: at rest
