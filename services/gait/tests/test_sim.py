@@ -79,7 +79,7 @@ def test_a_stop_after_a_walk_ends_the_trot_and_the_legs_come_to_rest() -> None:
         sent.append(np.array(q))
         set_targets(q)
 
-    loop.sim.set_targets = record  # type: ignore[method-assign]
+    loop.sim.set_targets = record
     loop.run(1.0, stop=True)
     loop.run(3.0, vx_mps=0.2, vy_mps=0.05, yaw_rate_rps=0.3)
     assert loop.service.controller.walking
