@@ -6,7 +6,7 @@ the sim's body state (as the servo bridge publishes it) and, as the baseline in 
 open loop (``balance=False``).
 
 Run: MUJOCO_GL=egl .venv/bin/python services/gait/benchmarks/stress.py [--seeds 8] [--first-seed 1]
-    [--seconds 60]
+    [--seconds 60] [--state-delay 1]
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_gait.simloop import survive_harsh_commands
 
 
-def run_seed(seed: int, seconds: float, balance: bool) -> tuple[float | None, float]:
-    return survive_harsh_commands(seed, seconds, GaitSettings(commander="stress", balance=balance))
+def run_seed(seed: int, seconds: float, balance: bool, delay: int) -> tuple[float | None, float]:
+    settings = GaitSettings(commander="stress", balance=balance)
+    return survive_harsh_commands(seed, seconds, settings, state_delay_ticks=delay)
 
 
 def _cell(run: tuple[float | None, float]) -> str:
@@ -36,12 +37,17 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument(
+        "--state-delay", type=int, default=1, help="extra ticks of body-state age (1: as live)"
+    )
     args = ap.parse_args()
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     n = len(seeds)
     with ProcessPoolExecutor(args.jobs) as pool:
         runs = {
-            balance: list(pool.map(run_seed, seeds, [args.seconds] * n, [balance] * n))
+            balance: list(
+                pool.map(run_seed, seeds, [args.seconds] * n, [balance] * n, [args.state_delay] * n)
+            )
             for balance in (False, True)
         }
     print("| seed | open loop: fell at / max tilt | balance: fell at / max tilt |")

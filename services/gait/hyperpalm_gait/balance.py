@@ -4,9 +4,11 @@ The open-loop trot tips over under harsh commands (sidestep + turn + tilt): on t
 the body rolls about the support line and nothing pushes back. With a measured body state (the
 sim's ground truth, or an IMU estimator on the robot) two classic terms close the loop:
 
-- **attitude**: the stance legs are asked for the commanded tilt plus a PD correction of the
-  measured roll and pitch error, so the legs push the body back level (a virtual spring and
-  damper about the feet);
+- **attitude**: the stance legs are asked for the commanded tilt plus a proportional correction
+  of the measured roll and pitch error, so the legs push the body back level. No derivative
+  term: with the state 10-20 ms old, as on the robot, a damping gain of 0.01 s already made the
+  standing body oscillate in the sim, and so did a proportional gain of 0.8 (0.6 held up to
+  30 ms; 0.5 leaves room for slower servos than the sim's);
 - **foot placement** (Raibert): a swing foot lands further out by k·(v_measured − v_walked), in
   the body frame, so a body drifting sideways or forwards is caught by the next step;
 
@@ -28,10 +30,8 @@ import numpy as np
 class BalanceGains:
     """Gains and limits of the two feedback terms."""
 
-    tilt_kp: float = 0.6
+    tilt_kp: float = 0.5
     """Extra tilt commanded per radian of roll/pitch error."""
-    tilt_kd_s: float = 0.04
-    """Extra tilt per rad/s of measured roll/pitch rate (opposing it)."""
     tilt_limit_rad: float = 0.12
     """Cap on the attitude correction, each axis."""
     placement_k_s: float = 0.14
@@ -39,8 +39,6 @@ class BalanceGains:
     linear inverted pendulum's capture gain (half of it still fell in 2 of 12 stress seeds)."""
     placement_limit_m: float = 0.05
     """Cap on the foot offset, each axis."""
-    rate_filter_s: float = 0.02
-    """Time constant of the low-pass on the differentiated tilt."""
     slow_from_rad: float = 0.09
     """Tilt error (either axis) above which the walk is slowed..."""
     stop_at_rad: float = 0.26
@@ -69,13 +67,10 @@ def measured_from(
 
 
 class Balance:
-    """The two feedback terms, with the tilt-rate filter's state."""
+    """The two feedback terms and the governor; stateless but for their last outputs."""
 
     def __init__(self, gains: BalanceGains | None = None) -> None:
         self.gains = gains or BalanceGains()
-        self._last_tilt: np.ndarray | None = None
-        self._last_stamp_ns = 0
-        self._rate = np.zeros(2)
         self.tilt_correction = np.zeros(2)
         """Roll/pitch added to the commanded body tilt on the last update (rad)."""
         self.placement = np.zeros(2)
@@ -84,33 +79,17 @@ class Balance:
         """Fraction of the commanded walking velocity to walk, from the governor."""
 
     def reset(self) -> None:
-        """Forget the state: no measurement, or a gap in them."""
-        self._last_tilt = None
-        self._last_stamp_ns = 0
-        self._rate[:] = 0.0
+        """No measurement: no correction."""
         self.tilt_correction[:] = 0.0
         self.placement[:] = 0.0
         self.speed_scale = 1.0
 
     def update(self, measured: Measured, desired_tilt: np.ndarray, walked: np.ndarray) -> None:
-        """Correct towards ``desired_tilt`` (roll, pitch); ``walked`` is the trot's (vx, vy).
-
-        The same measurement may come on several ticks; the tilt rate is taken between
-        measurements, by their stamps."""
+        """Correct towards ``desired_tilt`` (roll, pitch); ``walked`` is the trot's (vx, vy)."""
         g = self.gains
         tilt = np.nan_to_num(measured.tilt_rad, nan=0.0)
-        dt = (measured.stamp_ns - self._last_stamp_ns) / 1e9
-        if self._last_tilt is None or dt > 0.0:
-            if self._last_tilt is not None and dt < 0.1:
-                raw = (tilt - self._last_tilt) / dt
-                a = dt / (g.rate_filter_s + dt)
-                self._rate += a * (raw - self._rate)
-            else:
-                self._rate[:] = 0.0
-            self._last_tilt, self._last_stamp_ns = tilt, measured.stamp_ns
         error = np.asarray(desired_tilt, dtype=float) - tilt
-        correction = g.tilt_kp * error - g.tilt_kd_s * self._rate
-        self.tilt_correction = np.clip(correction, -g.tilt_limit_rad, g.tilt_limit_rad)
+        self.tilt_correction = np.clip(g.tilt_kp * error, -g.tilt_limit_rad, g.tilt_limit_rad)
         off = float(np.max(np.abs(error)))
         span = max(g.stop_at_rad - g.slow_from_rad, 1e-9)
         self.speed_scale = float(np.clip(1.0 - (off - g.slow_from_rad) / span, 0.0, 1.0))

@@ -32,7 +32,13 @@ class Trace:
 class SimLoop:
     """Gait service + RobotSim, ticked together at the gait's rate."""
 
-    def __init__(self, settings: GaitSettings | None = None) -> None:
+    def __init__(self, settings: GaitSettings | None = None, state_delay_ticks: int = 1) -> None:
+        """``state_delay_ticks``: how many ticks older than the newest the body state the gait
+        sees is. On the robot the bridge and the gait tick at 100 Hz out of phase, and the
+        state crosses the bus, so the state at a gait tick is 10-20 ms old: one tick more than
+        this loop's own ordering gives (the state from the end of the last step)."""
+        from collections import deque
+
         from hyperpalm_robot.sim import RobotSim
 
         self.bus = MemoryBus()
@@ -43,6 +49,7 @@ class SimLoop:
         self.now_ns = 1_000_000_000
         self._seq = 0
         self.trace = Trace()
+        self._states: deque[BodyState] = deque(maxlen=state_delay_ticks + 1)
 
     def command(self, ttl_ms: int = 500, **fields: Any) -> None:
         """Publish a body command, as the modes service would."""
@@ -55,16 +62,16 @@ class SimLoop:
         self._seq += 1
         p, q, v = self.sim.body_position(), self.sim.body_quaternion(), self.sim.body_velocity()
         roll, pitch, yaw = np.degrees(self.sim.body_rpy())
-        self.bus.publish(
-            keys.BODY_STATE,
+        self._states.append(
             BodyState(
                 header=Header(source="sim", seq=self._seq, stamp_ns=self.now_ns),
                 position_m=(float(p[0]), float(p[1]), float(p[2])),
                 quaternion_wxyz=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
                 euler_deg=(float(roll), float(pitch), float(yaw)),
                 velocity_mps=(float(v[0]), float(v[1]), float(v[2])),
-            ),
+            )
         )
+        self.bus.publish(keys.BODY_STATE, self._states[0])
 
     def run(self, seconds: float, **command: Any) -> None:
         """Run ``seconds`` of simulated time, repeating ``command`` every tick if given."""
@@ -105,12 +112,16 @@ def harsh_command(rng: np.random.Generator) -> dict[str, Any]:
 
 
 def survive_harsh_commands(
-    seed: int, seconds: float, settings: GaitSettings | None = None, hold_s: float = 2.0
+    seed: int,
+    seconds: float,
+    settings: GaitSettings | None = None,
+    hold_s: float = 2.0,
+    state_delay_ticks: int = 1,
 ) -> tuple[float | None, float]:
     """Drive a new SimLoop with a harsh command every ``hold_s``; (fell at s or None, max
     roll/pitch in degrees). Stops at a fall."""
     rng = np.random.default_rng(seed)
-    loop = SimLoop(settings)
+    loop = SimLoop(settings, state_delay_ticks)
     loop.run(1.0, stop=True)
     fell_at = None
     for i in range(round(seconds / hold_s)):

@@ -25,15 +25,6 @@ def test_a_body_tilted_past_the_command_is_tilted_back() -> None:
     np.testing.assert_allclose(on_target.tilt_correction, 0.0, atol=1e-12)
 
 
-def test_a_body_tipping_fast_is_damped_before_it_is_far_off() -> None:
-    b = Balance()
-    for i in range(5):  # rolling at 1 rad/s, at 100 Hz, still within 0.04 rad
-        b.update(measured(roll=0.01 * i, t_ms=10 * i), np.zeros(2), np.zeros(2))
-    still = Balance()
-    still.update(measured(roll=0.04), np.zeros(2), np.zeros(2))
-    assert b.tilt_correction[0] < still.tilt_correction[0] < 0.0
-
-
 def test_corrections_are_capped() -> None:
     gains = BalanceGains()
     b = Balance(gains)
@@ -48,15 +39,6 @@ def test_a_drifting_body_is_caught_by_stepping_into_the_drift() -> None:
     assert b.placement[0] > 0.0 > b.placement[1]
     b.update(measured(vx=0.2, t_ms=10), np.zeros(2), walked=np.array([0.2, 0.0]))
     np.testing.assert_allclose(b.placement, 0.0, atol=1e-12)
-
-
-def test_a_repeated_measurement_does_not_read_as_a_standstill() -> None:
-    b = Balance()
-    b.update(measured(roll=0.0, t_ms=0), np.zeros(2), np.zeros(2))
-    b.update(measured(roll=0.01, t_ms=10), np.zeros(2), np.zeros(2))
-    first = b.tilt_correction.copy()
-    b.update(measured(roll=0.01, t_ms=10), np.zeros(2), np.zeros(2))  # same state, next tick
-    np.testing.assert_allclose(b.tilt_correction, first)
 
 
 def test_velocity_is_turned_into_the_body_frame() -> None:

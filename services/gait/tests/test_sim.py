@@ -70,8 +70,13 @@ def test_stays_up_under_harsh_random_commands(seed: int) -> None:
     assert max_tilt_deg < 20.0
 
 
-def test_a_stop_after_a_walk_ends_the_trot_and_the_legs_come_to_rest() -> None:
-    loop = SimLoop()
+@pytest.mark.parametrize("state_delay_ticks", [1, 3])
+def test_a_stop_after_a_walk_ends_the_trot_and_the_legs_come_to_rest(
+    state_delay_ticks: int,
+) -> None:
+    # The body state reaches the gait 10-20 ms late on the robot; up to 30 ms the balance
+    # loop must settle, not oscillate.
+    loop = SimLoop(state_delay_ticks=state_delay_ticks)
     sent: list[np.ndarray] = []
     set_targets = loop.sim.set_targets
 
@@ -81,7 +86,7 @@ def test_a_stop_after_a_walk_ends_the_trot_and_the_legs_come_to_rest() -> None:
 
     loop.sim.set_targets = record
     loop.run(1.0, stop=True)
-    loop.run(3.0, vx_mps=0.2, vy_mps=0.05, yaw_rate_rps=0.3)
+    loop.run(3.0, vx_mps=0.2, vy_mps=0.05, yaw_rate_rps=0.3, roll_rad=0.1)
     assert loop.service.controller.walking
     loop.run(3.0, stop=True)
     assert not loop.service.controller.walking, "the body's sway must not keep it stepping"
