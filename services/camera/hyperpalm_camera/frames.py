@@ -41,23 +41,50 @@ def intrinsics_from_fov(
     )
 
 
+def _letterbox(
+    image: np.ndarray, width: int, height: int, interpolation: int, border: int
+) -> np.ndarray:
+    """Scale to fit inside width x height keeping the aspect ratio, centred, bordered.
+
+    Stretching would make the pixels non-square: the intrinsics (square pixels, centred
+    principal point) would no longer hold, and a hand's proportions, which the gesture
+    features measure, would change with the source's shape.
+    """
+    import cv2
+
+    h, w = image.shape[:2]
+    if (h, w) == (height, width):
+        return image
+    scale = min(width / w, height / h)
+    new_w = min(width, max(1, round(w * scale)))
+    new_h = min(height, max(1, round(h * scale)))
+    resized = cv2.resize(image, (new_w, new_h), interpolation=interpolation)
+    left, top = (width - new_w) // 2, (height - new_h) // 2
+    return cv2.copyMakeBorder(
+        resized, top, height - new_h - top, left, width - new_w - left, border, value=0
+    )
+
+
 def fit_color(image: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Resize a BGR image to the configured size (no-op when it already fits)."""
+    """A BGR image at the configured size: scaled to fit with its aspect ratio kept, the rest
+    filled by repeating the edge (which also gives a hand that filled a photo some context for
+    the palm detector). A no-op when it already fits."""
     import cv2
 
     if image.ndim == 2:
         image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     elif image.shape[2] == 4:
         image = cv2.cvtColor(image, cv2.COLOR_BGRA2BGR)
-    if image.shape[:2] != (height, width):
-        image = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
-    return np.ascontiguousarray(image)
+    h, w = image.shape[:2]
+    interpolation = cv2.INTER_AREA if w > width or h > height else cv2.INTER_CUBIC
+    fitted = _letterbox(image, width, height, interpolation, cv2.BORDER_REPLICATE)
+    return np.ascontiguousarray(fitted)
 
 
 def fit_depth(depth: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Resize depth with nearest neighbour, so no invented depths appear at edges."""
+    """Depth fitted exactly as ``fit_color`` fits its colour image, with nearest neighbour so no
+    invented depths appear at edges; the border is 0 (no depth)."""
     import cv2
 
-    if depth.shape[:2] != (height, width):
-        depth = cv2.resize(depth, (width, height), interpolation=cv2.INTER_NEAREST)
-    return np.ascontiguousarray(depth, dtype=np.uint16)
+    fitted = _letterbox(depth, width, height, cv2.INTER_NEAREST, cv2.BORDER_CONSTANT)
+    return np.ascontiguousarray(fitted, dtype=np.uint16)
