@@ -12,6 +12,6 @@ COPY services/gait services/gait
 COPY services/servo_bridge services/servo_bridge
 COPY services/camera services/camera
 RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./services/gait \
-    './services/servo_bridge[pca9685,dynamixel]' ./services/camera
+    './services/servo_bridge[pca9685,dynamixel,imu]' ./services/camera
 WORKDIR /app
 CMD ["hyperpalm", "keys"]

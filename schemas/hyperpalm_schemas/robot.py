@@ -54,13 +54,19 @@ class JointStates(Message):
 
 
 class BodyState(Message):
-    """The body's measured pose in the world frame (sim ground truth or an estimator)."""
+    """The body's measured pose in the world frame (sim ground truth or an estimator).
+
+    An IMU alone measures only the orientation: it publishes position and velocity as zeros
+    with ``position_measured`` / ``velocity_measured`` false, and consumers must not use them.
+    """
 
     position_m: Vec3
     quaternion_wxyz: tuple[float, float, float, float]
     euler_deg: Vec3 = Field(description="roll, pitch, yaw")
     velocity_mps: Vec3 = (0.0, 0.0, 0.0)
     fallen: bool = False
+    position_measured: bool = True
+    velocity_measured: bool = True
 
 
 class EStop(Message):

@@ -39,6 +39,10 @@ class BalanceGains:
     linear inverted pendulum's capture gain (half of it still fell in 2 of 12 stress seeds)."""
     placement_limit_m: float = 0.05
     """Cap on the foot offset, each axis."""
+    trip_after: int = 100
+    """Measurements in a row with the tilt correction at its cap after which the feedback
+    switches itself off (1 s at 100 Hz): a loop that cannot level the body in a second is
+    most likely wrong-signed (an IMU mounted other than configured), and would tip it."""
     slow_from_rad: float = 0.09
     """Tilt error (either axis) above which the walk is slowed..."""
     stop_at_rad: float = 0.26
@@ -47,19 +51,23 @@ class BalanceGains:
 
 @dataclass(frozen=True)
 class Measured:
-    """What the body state tells the gait: tilt (roll, pitch) and body-frame velocity (vx, vy),
-    as measured at ``stamp_ns``."""
+    """What the body state tells the gait: tilt (roll, pitch) and body-frame velocity (vx, vy;
+    None when not measured, as from an IMU alone), as measured at ``stamp_ns``."""
 
     tilt_rad: np.ndarray
-    velocity_mps: np.ndarray
+    velocity_mps: np.ndarray | None
     stamp_ns: int
 
 
 def measured_from(
-    euler_deg: tuple[float, float, float], velocity_world: tuple[float, ...], stamp_ns: int
+    euler_deg: tuple[float, float, float],
+    velocity_world: tuple[float, ...] | None,
+    stamp_ns: int,
 ) -> Measured:
     """Body-frame measurements from a BodyState's Euler angles (deg) and world velocity."""
     roll, pitch, yaw = np.radians(np.asarray(euler_deg, dtype=float))
+    if velocity_world is None:
+        return Measured(np.array([roll, pitch]), None, stamp_ns)
     c, s = np.cos(yaw), np.sin(yaw)
     vx, vy = float(velocity_world[0]), float(velocity_world[1])
     body_v = np.array([c * vx + s * vy, -s * vx + c * vy])
@@ -77,6 +85,10 @@ class Balance:
         """Foot offset (x, y) in the stance frame on the last update (m)."""
         self.speed_scale = 1.0
         """Fraction of the commanded walking velocity to walk, from the governor."""
+        self._saturated = 0
+        self.tripped = False
+        """Switched off after trip_after saturated measurements in a row; stays off until the
+        gait restarts (a wrong sign does not fix itself)."""
 
     def reset(self) -> None:
         """No measurement: no correction."""
@@ -89,9 +101,16 @@ class Balance:
         g = self.gains
         tilt = np.nan_to_num(measured.tilt_rad, nan=0.0)
         error = np.asarray(desired_tilt, dtype=float) - tilt
-        self.tilt_correction = np.clip(g.tilt_kp * error, -g.tilt_limit_rad, g.tilt_limit_rad)
+        raw = g.tilt_kp * error
+        self.tilt_correction = np.clip(raw, -g.tilt_limit_rad, g.tilt_limit_rad)
+        self._saturated = self._saturated + 1 if np.max(np.abs(raw)) >= g.tilt_limit_rad else 0
+        if self._saturated >= g.trip_after:
+            self.tripped = True
         off = float(np.max(np.abs(error)))
         span = max(g.stop_at_rad - g.slow_from_rad, 1e-9)
         self.speed_scale = float(np.clip(1.0 - (off - g.slow_from_rad) / span, 0.0, 1.0))
+        if measured.velocity_mps is None:
+            self.placement = np.zeros(2)
+            return
         slip = np.nan_to_num(measured.velocity_mps, nan=0.0) - np.asarray(walked, dtype=float)
         self.placement = np.clip(g.placement_k_s * slip, -g.placement_limit_m, g.placement_limit_m)

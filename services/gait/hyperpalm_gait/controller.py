@@ -117,7 +117,7 @@ class GaitController:
         the trot's foot placement while a walk is commanded. Not when stopping: the feet must
         come home for the trot to end, and a standing body's sway would keep it stepping."""
         rpy = self.pose[3:].copy()
-        if self.balance is None or measured is None:
+        if self.balance is None or measured is None or self.balance.tripped:
             if self.balance is not None:
                 self.balance.reset()
             self.gait.placement = np.zeros(2)

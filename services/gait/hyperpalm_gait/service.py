@@ -123,7 +123,8 @@ class GaitService(Service):
         """The newest body state while it is fresh, for the balance feedback."""
         state = self._body_states.take()
         if state is not None and not state.fallen:
-            self._body = measured_from(state.euler_deg, state.velocity_mps, state.header.stamp_ns)
+            velocity = state.velocity_mps if state.velocity_measured else None
+            self._body = measured_from(state.euler_deg, velocity, state.header.stamp_ns)
         elif state is not None:
             self._body = None  # fallen: no correction can help, and it would thrash the legs
         body = self._body
@@ -156,6 +157,12 @@ class GaitService(Service):
             f" speed_limited_ticks={c.speed_limited} lowered_ticks={c.lowered}"
             f" balanced_ticks={c.balanced} slowed_ticks={c.slowed}"
         )
+        if c.balance is not None and c.balance.tripped:
+            return (
+                HealthStatus.DEGRADED,
+                "balance off: the tilt correction stayed at its cap for 1 s (check the body "
+                f"state's signs, e.g. the IMU placement); {detail}",
+            )
         return HealthStatus.OK, detail
 
 

@@ -53,3 +53,27 @@ def test_non_finite_measurements_give_finite_corrections(bad: float) -> None:
     b = Balance()
     b.update(measured(roll=bad, vx=bad), np.zeros(2), np.zeros(2))
     assert np.all(np.isfinite(b.tilt_correction)) and np.all(np.isfinite(b.placement))
+
+
+def test_without_a_measured_velocity_only_the_tilt_is_corrected() -> None:
+    b = Balance()
+    imu_only = Measured(np.array([0.05, 0.0]), None, 0)
+    b.update(imu_only, np.zeros(2), walked=np.array([0.2, 0.0]))
+    assert b.tilt_correction[0] < 0.0
+    np.testing.assert_array_equal(b.placement, 0.0)
+    assert measured_from((5.0, 0.0, 30.0), None, 1).velocity_mps is None
+
+
+def test_a_correction_stuck_at_its_cap_for_a_second_switches_the_feedback_off() -> None:
+    gains = BalanceGains()
+    b = Balance(gains)
+    tilted = measured(roll=0.4)  # far past what the capped correction can level
+    for i in range(gains.trip_after - 1):
+        b.update(measured(roll=0.4, t_ms=10 * i), np.zeros(2), np.zeros(2))
+    assert not b.tripped
+    b.update(measured(roll=0.0, t_ms=990), np.zeros(2), np.zeros(2))  # levelled: count restarts
+    for _ in range(gains.trip_after - 1):
+        b.update(tilted, np.zeros(2), np.zeros(2))
+    assert not b.tripped
+    b.update(tilted, np.zeros(2), np.zeros(2))
+    assert b.tripped

@@ -12,7 +12,7 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_robot.description import ROBOT
 from hyperpalm_robot.kinematics import standing_angles
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_schemas import BodyCommand, Header, JointTargets, keys
+from hyperpalm_schemas import BodyCommand, Header, HealthStatus, JointTargets, keys
 
 TICK_NS = 10_000_000
 T0 = 5_000_000_000
@@ -215,3 +215,18 @@ def test_a_fresh_body_state_levels_the_body_and_a_stale_or_fallen_one_is_ignored
     assert rig.service.controller.balance.tilt_correction[0] < 0.0
     rig.tick(10)  # 100 ms with no new state: back to open loop
     np.testing.assert_allclose(rig.tick().positions_rad, stance, atol=1e-6)
+
+
+def test_a_wrong_signed_body_state_trips_the_balance_and_the_gait_runs_open_loop() -> None:
+    open_loop = Rig(balance=False)
+    stance = np.array(open_loop.tick(5).positions_rad)
+    rig = Rig()
+    for _ in range(150):  # 1.5 s of a body that stays 30° off whatever the legs do
+        _body_state(rig, roll_deg=30.0)
+        rig.tick()
+    assert rig.service.controller.balance is not None
+    assert rig.service.controller.balance.tripped
+    status, detail = rig.service.health()
+    assert status == HealthStatus.DEGRADED and "balance off" in detail
+    _body_state(rig, roll_deg=30.0)
+    np.testing.assert_allclose(rig.tick(30).positions_rad, stance, atol=1e-6)

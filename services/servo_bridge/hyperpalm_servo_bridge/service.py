@@ -22,6 +22,7 @@ from hyperpalm_schemas import (
 from hyperpalm_servo_bridge.drivers.base import BodyReading, ServoDriver
 from hyperpalm_servo_bridge.factory import build_driver, safety_config
 from hyperpalm_servo_bridge.frames import euler_deg, jpeg_size
+from hyperpalm_servo_bridge.imu import BNO055, open_bno055
 from hyperpalm_servo_bridge.limits import robot_limits
 from hyperpalm_servo_bridge.safety import Command, SafetyChain
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings
@@ -39,10 +40,19 @@ class ServoBridgeService(Service):
     tick_on_input = True  # an e-stop, or targets from a new frame, act at once
 
     def __init__(
-        self, bus: Bus, settings: ServoBridgeSettings, driver: ServoDriver | None = None
+        self,
+        bus: Bus,
+        settings: ServoBridgeSettings,
+        driver: ServoDriver | None = None,
+        imu: BNO055 | None = None,
     ) -> None:
         super().__init__(bus)
         self.settings = settings
+        if imu is None and settings.imu == "bno055":
+            imu = open_bno055(settings.imu_i2c_bus, settings.imu_address, settings.imu_placement)
+        self.imu = imu
+        """Orientation source when the driver measures no body pose (hardware drivers)."""
+        self.imu_faults = 0
         self.chain = SafetyChain(safety_config(settings, robot_limits()))
         self.driver = driver if driver is not None else build_driver(settings)
         self.driver.open()
@@ -186,6 +196,7 @@ class ServoBridgeService(Service):
     def _publish_body(self) -> None:
         body: BodyReading | None = self.driver.body()
         if body is None:
+            self._publish_imu()
             return
         roll, pitch, yaw = euler_deg(*body.quaternion_wxyz)
         self.bus.publish(
@@ -197,6 +208,33 @@ class ServoBridgeService(Service):
                 euler_deg=(roll, pitch, yaw),
                 velocity_mps=body.velocity_mps,
                 fallen=abs(roll) > 60.0 or abs(pitch) > 60.0,
+            ),
+        )
+
+    def _publish_imu(self) -> None:
+        """Orientation only: position and velocity are not measured, and say so."""
+        if self.imu is None:
+            return
+        try:
+            q = self.imu.quaternion()
+        except OSError as exc:  # the gait runs open loop without it; the servos are fine
+            self.imu_faults += 1
+            if self.imu_faults < 3 or self.imu_faults % 1000 == 0:
+                log.warning("IMU read failed (%d so far): %s", self.imu_faults, exc)
+            return
+        if q is None:
+            return
+        roll, pitch, yaw = euler_deg(*q)
+        self.bus.publish(
+            keys.BODY_STATE,
+            BodyState(
+                header=self.header(),
+                position_m=(0.0, 0.0, 0.0),
+                quaternion_wxyz=q,
+                euler_deg=(roll, pitch, yaw),
+                fallen=abs(roll) > 60.0 or abs(pitch) > 60.0,
+                position_measured=False,
+                velocity_measured=False,
             ),
         )
 
@@ -227,7 +265,11 @@ class ServoBridgeService(Service):
         if self.chain.estopped:
             return HealthStatus.DEGRADED, reason
         detail = f"{layer.value}: {reason}" if layer != SafetyLayer.NONE else reason
-        return HealthStatus.OK, f"{self.driver.name}; {detail}; driver faults {self.fault_total}"
+        imu = f"; imu faults {self.imu_faults}" if self.imu is not None else ""
+        return (
+            HealthStatus.OK,
+            f"{self.driver.name}; {detail}; driver faults {self.fault_total}{imu}",
+        )
 
     def close(self) -> None:
         try:
@@ -235,6 +277,8 @@ class ServoBridgeService(Service):
         except Exception as exc:
             log.error("torque off at shutdown failed: %s", exc)
         self.driver.close()
+        if self.imu is not None:
+            self.imu.bus.close()
 
 
 def main() -> None:

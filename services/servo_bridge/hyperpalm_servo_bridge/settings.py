@@ -31,6 +31,15 @@ class ServoBridgeSettings(HyperpalmSettings):
     i2c_bus: int = Field(default=1, ge=0)
     i2c_address: int = Field(default=0x40, ge=0x03, le=0x77)
     pwm_hz: float = Field(default=50.0, ge=24.0, le=1526.0)
+    imu: Literal["none", "bno055"] = Field(
+        default="none",
+        description="body orientation for robot/body_state when the driver has none (hardware)",
+    )
+    imu_i2c_bus: int = Field(default=1, ge=0)
+    imu_address: int = Field(default=0x28, ge=0x03, le=0x77)
+    imu_placement: Literal["P0", "P1", "P2", "P3", "P4", "P5", "P6", "P7"] = Field(
+        default="P1", description="BNO055 mounting placement (datasheet section 3.4)"
+    )
 
     watchdog_hold_ms: float = Field(default=100.0, gt=0.0)
     watchdog_sit_ms: float = Field(default=1000.0, gt=0.0)
