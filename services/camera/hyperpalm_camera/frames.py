@@ -41,6 +41,51 @@ def intrinsics_from_fov(
     )
 
 
+@dataclass(frozen=True)
+class Fit:
+    """How a ``source`` (w, h) image lands in the stream's frame: resized to ``size`` (the same
+    scale on both axes, up to rounding) and placed at (left, top)."""
+
+    source: tuple[int, int]
+    size: tuple[int, int]
+    left: int
+    top: int
+
+    @property
+    def identity(self) -> bool:
+        return self.source == self.size and self.left == self.top == 0
+
+    def intrinsics(
+        self,
+        source: tuple[float, float, float, float],
+        width: int,
+        height: int,
+        has_depth: bool,
+        depth_scale_m: float,
+    ) -> Intrinsics:
+        """The stream's intrinsics from the source's (fx, fy, cx, cy) in source pixels."""
+        fx, fy, cx, cy = source
+        sx, sy = self.size[0] / self.source[0], self.size[1] / self.source[1]
+        return Intrinsics(
+            width,
+            height,
+            fx * sx,
+            fy * sy,
+            (cx + 0.5) * sx - 0.5 + self.left,  # pixel centres, as cv2.resize maps them
+            (cy + 0.5) * sy - 0.5 + self.top,
+            has_depth,
+            depth_scale_m,
+        )
+
+
+def fit_of(source_w: int, source_h: int, width: int, height: int) -> Fit:
+    """The aspect-keeping fit of a source into width x height, centred."""
+    scale = min(width / source_w, height / source_h)
+    new_w = min(width, max(1, round(source_w * scale)))
+    new_h = min(height, max(1, round(source_h * scale)))
+    return Fit((source_w, source_h), (new_w, new_h), (width - new_w) // 2, (height - new_h) // 2)
+
+
 def _letterbox(
     image: np.ndarray, width: int, height: int, interpolation: int, border: int
 ) -> np.ndarray:
@@ -53,15 +98,19 @@ def _letterbox(
     import cv2
 
     h, w = image.shape[:2]
-    if (h, w) == (height, width):
+    fit = fit_of(w, h, width, height)
+    if fit.identity:
         return image
-    scale = min(width / w, height / h)
-    new_w = min(width, max(1, round(w * scale)))
-    new_h = min(height, max(1, round(h * scale)))
+    new_w, new_h = fit.size
     resized = cv2.resize(image, (new_w, new_h), interpolation=interpolation)
-    left, top = (width - new_w) // 2, (height - new_h) // 2
     return cv2.copyMakeBorder(
-        resized, top, height - new_h - top, left, width - new_w - left, border, value=0
+        resized,
+        fit.top,
+        height - new_h - fit.top,
+        fit.left,
+        width - new_w - fit.left,
+        border,
+        value=0,
     )
 
 

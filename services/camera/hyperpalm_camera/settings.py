@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, PositiveFloat
 from pydantic_settings import SettingsConfigDict
 
 from hyperpalm_runtime.settings import HyperpalmSettings
@@ -40,6 +40,11 @@ class CameraSettings(HyperpalmSettings):
     # Playback
     playback_path: Path | None = Field(default=None, description="image folder or video file")
     depth_scale_m: float = Field(default=0.001, gt=0.0, le=0.1, description="playback depth unit")
+    playback_intrinsics: tuple[PositiveFloat, PositiveFloat, float, float] | None = Field(
+        default=None,
+        description="fx, fy, cx, cy of the played images in their own pixels (JSON list in the "
+        "env); default: intrinsics.json in the folder, else from hfov_deg",
+    )
     # Demo
     demo_script: Path | None = Field(default=None, description="TOML session; None = shipped one")
 

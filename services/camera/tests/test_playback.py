@@ -65,3 +65,50 @@ def test_missing_path_is_unavailable(tmp_path: Path) -> None:
         PlaybackDriver(CameraSettings(playback_path=tmp_path / "nope")).open()
     with pytest.raises(DriverUnavailable):
         PlaybackDriver(CameraSettings(playback_path=tmp_path)).open()  # empty folder
+
+
+def _scene(tmp_path: Path, k: tuple[float, float, float, float], point: np.ndarray) -> Path:
+    """A 1280 x 720 colour + depth frame with a bright 3 x 3 dot where ``point`` projects."""
+    fx, fy, cx, cy = k
+    u, v = fx * point[0] / point[2] + cx, fy * point[1] / point[2] + cy
+    color = np.zeros((720, 1280, 3), np.uint8)
+    depth = np.zeros((720, 1280), np.uint16)
+    iu, iv = round(u), round(v)
+    color[iv - 1 : iv + 2, iu - 1 : iu + 2] = 255
+    depth[iv - 1 : iv + 2, iu - 1 : iu + 2] = round(point[2] * 1000)
+    cv2.imwrite(str(tmp_path / "000.png"), color)
+    cv2.imwrite(str(tmp_path / "000_depth.png"), depth)
+    return tmp_path
+
+
+@pytest.mark.parametrize("from_file", [False, True])
+def test_known_intrinsics_follow_the_fit_so_points_deproject_where_they_were(
+    tmp_path: Path, from_file: bool
+) -> None:
+    import json
+
+    k = (910.0, 905.0, 652.3, 361.8)
+    point = np.array([0.05, -0.03, 0.5])
+    path = _scene(tmp_path, k, point)
+    if from_file:
+        (path / "intrinsics.json").write_text(json.dumps(dict(zip("fx fy cx cy".split(), k))))
+        settings = CameraSettings(driver="playback", playback_path=path)
+    else:
+        settings = CameraSettings(driver="playback", playback_path=path, playback_intrinsics=k)
+    d = PlaybackDriver(settings)
+    intr = d.open()
+    assert (intr.width, intr.height) == (640, 480) and intr.has_depth
+    cap = d.grab()
+    assert cap is not None and cap.depth is not None
+    ys, xs = np.nonzero(cap.color[:, :, 0] > 100)
+    u, v = xs.mean(), ys.mean()
+    z = float(cap.depth[round(v), round(u)]) * intr.depth_scale_m
+    back = np.array([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+    assert np.linalg.norm(back - point) < 0.002, "within 2 mm of where the point was"
+
+
+def test_a_broken_intrinsics_file_is_refused(tmp_path: Path) -> None:
+    path = folder(tmp_path, 1)
+    (path / "intrinsics.json").write_text('{"fx": 500, "fy": 500}')
+    with pytest.raises(DriverUnavailable, match="fx, fy, cx, cy"):
+        PlaybackDriver(CameraSettings(driver="playback", playback_path=path)).open()

@@ -1,11 +1,16 @@
 """Playback: a folder of colour images (with optional ``<stem>_depth.png``) or a video, looped.
 
 The images are read in name order; a depth PNG is uint16 in ``depth_scale_m`` units and
-aligned to its colour image. The service paces playback at ``fps``.
+aligned to its colour image. The service paces playback at ``fps``. Images of another size
+than the stream are fitted keeping their aspect ratio (``frames.fit_color``). The intrinsics
+are the source camera's when known, mapped through that fit: ``playback_intrinsics``, or an
+``intrinsics.json`` in the folder (``{"fx": .., "fy": .., "cx": .., "cy": ..}``, in the
+images' own pixels, taken from the first image's size); otherwise a pinhole of ``hfov_deg``.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -13,11 +18,34 @@ from typing import Any
 import numpy as np
 
 from hyperpalm_camera.drivers.base import DriverUnavailable, register
-from hyperpalm_camera.frames import Capture, Intrinsics, fit_color, fit_depth, intrinsics_from_fov
+from hyperpalm_camera.frames import (
+    Capture,
+    Intrinsics,
+    fit_color,
+    fit_depth,
+    fit_of,
+    intrinsics_from_fov,
+)
 from hyperpalm_camera.settings import CameraSettings
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}
 DEPTH_SUFFIX = "_depth.png"
+INTRINSICS_FILE = "intrinsics.json"
+
+
+def read_intrinsics_file(folder: Path) -> tuple[float, float, float, float] | None:
+    """(fx, fy, cx, cy) from ``intrinsics.json`` in the folder, if there is one."""
+    path = folder / INTRINSICS_FILE
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+        values = tuple(float(data[k]) for k in ("fx", "fy", "cx", "cy"))
+    except (ValueError, KeyError, TypeError) as exc:
+        raise DriverUnavailable(f"{path}: needs numbers fx, fy, cx, cy ({exc})") from exc
+    if values[0] <= 0 or values[1] <= 0:
+        raise DriverUnavailable(f"{path}: fx and fy must be positive")
+    return values[0], values[1], values[2], values[3]
 
 
 def list_frames(folder: Path) -> list[tuple[Path, Path | None]]:
@@ -52,15 +80,26 @@ class PlaybackDriver:
         if path is None or not path.exists():
             raise DriverUnavailable(f"playback path {path} does not exist")
         has_depth = False
+        source_k = s.playback_intrinsics
         if path.is_dir():
             self._frames = list_frames(path)
             if not self._frames:
                 raise DriverUnavailable(f"no images in {path}")
             has_depth = any(d is not None for _c, d in self._frames)
+            source_k = source_k or read_intrinsics_file(path)
+            first = cv2.imread(str(self._frames[0][0]), cv2.IMREAD_UNCHANGED)
+            size = None if first is None else (first.shape[1], first.shape[0])
         else:
             self._video = cv2.VideoCapture(str(path))
             if not self._video.isOpened():
                 raise DriverUnavailable(f"cannot open video {path}")
+            size = (
+                int(self._video.get(cv2.CAP_PROP_FRAME_WIDTH)),
+                int(self._video.get(cv2.CAP_PROP_FRAME_HEIGHT)),
+            )
+        if source_k is not None and size is not None and min(size) > 0:
+            fit = fit_of(size[0], size[1], s.width, s.height)
+            return fit.intrinsics(source_k, s.width, s.height, has_depth, s.depth_scale_m)
         return intrinsics_from_fov(s.width, s.height, s.hfov_deg, has_depth, s.depth_scale_m)
 
     def grab(self) -> Capture | None:
