@@ -91,7 +91,9 @@ def test_known_intrinsics_follow_the_fit_so_points_deproject_where_they_were(
     point = np.array([0.05, -0.03, 0.5])
     path = _scene(tmp_path, k, point)
     if from_file:
-        (path / "intrinsics.json").write_text(json.dumps(dict(zip("fx fy cx cy".split(), k))))
+        (path / "intrinsics.json").write_text(
+            json.dumps(dict(zip("fx fy cx cy".split(), k, strict=True)))
+        )
         settings = CameraSettings(driver="playback", playback_path=path)
     else:
         settings = CameraSettings(driver="playback", playback_path=path, playback_intrinsics=k)
