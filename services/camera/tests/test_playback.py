@@ -92,7 +92,7 @@ def test_known_intrinsics_follow_the_fit_so_points_deproject_where_they_were(
     path = _scene(tmp_path, k, point)
     if from_file:
         (path / "intrinsics.json").write_text(
-            json.dumps(dict(zip("fx fy cx cy".split(), k, strict=True)))
+            json.dumps(dict(zip(["fx", "fy", "cx", "cy"], k, strict=True)))
         )
         settings = CameraSettings(driver="playback", playback_path=path)
     else:
