@@ -96,14 +96,25 @@ class Balance:
         self.placement[:] = 0.0
         self.speed_scale = 1.0
 
-    def update(self, measured: Measured, desired_tilt: np.ndarray, walked: np.ndarray) -> None:
-        """Correct towards ``desired_tilt`` (roll, pitch); ``walked`` is the trot's (vx, vy)."""
+    def update(
+        self,
+        measured: Measured,
+        desired_tilt: np.ndarray,
+        walked: np.ndarray,
+        legs_follow: bool = True,
+    ) -> None:
+        """Correct towards ``desired_tilt`` (roll, pitch); ``walked`` is the trot's (vx, vy).
+
+        ``legs_follow``: whether the servos are following the gait right now. A body that is
+        sitting, e-stopped or held in the air cannot be levelled, so only a correction stuck
+        while the legs follow counts towards switching the feedback off."""
         g = self.gains
         tilt = np.nan_to_num(measured.tilt_rad, nan=0.0)
         error = np.asarray(desired_tilt, dtype=float) - tilt
         raw = g.tilt_kp * error
         self.tilt_correction = np.clip(raw, -g.tilt_limit_rad, g.tilt_limit_rad)
-        self._saturated = self._saturated + 1 if np.max(np.abs(raw)) >= g.tilt_limit_rad else 0
+        stuck = legs_follow and np.max(np.abs(raw)) >= g.tilt_limit_rad
+        self._saturated = self._saturated + 1 if stuck else 0
         if self._saturated >= g.trip_after:
             self.tripped = True
         off = float(np.max(np.abs(error)))

@@ -82,6 +82,7 @@ class GaitController:
         velocity: np.ndarray,
         pose: np.ndarray,
         measured: Measured | None = None,
+        legs_follow: bool = True,
     ) -> np.ndarray:
         """Advance dt seconds towards ``velocity`` (vx, vy, yaw rate) and ``pose`` (6,).
 
@@ -96,7 +97,7 @@ class GaitController:
             target = self._within_walk_reach(target)
         self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
         moving = bool(np.max(np.abs(velocity)) > self.gait.params.start_threshold)
-        rpy = self._balanced(measured, moving)
+        rpy = self._balanced(measured, moving, legs_follow)
         scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
         feet = self.gait.step(dt, velocity * scale)
         q, ok = body_ik_rolling(feet, self.pose[:3], rpy, self.robot)
@@ -112,7 +113,7 @@ class GaitController:
         self._q = q
         return q
 
-    def _balanced(self, measured: Measured | None, moving: bool) -> np.ndarray:
+    def _balanced(self, measured: Measured | None, moving: bool, legs_follow: bool) -> np.ndarray:
         """The body orientation for the IK, corrected by the balance feedback; it also sets
         the trot's foot placement while a walk is commanded. Not when stopping: the feet must
         come home for the trot to end, and a standing body's sway would keep it stepping."""
@@ -122,7 +123,7 @@ class GaitController:
                 self.balance.reset()
             self.gait.placement = np.zeros(2)
             return rpy
-        self.balance.update(measured, self.pose[3:5], self.gait.velocity[:2])
+        self.balance.update(measured, self.pose[3:5], self.gait.velocity[:2], legs_follow)
         self.balanced += 1
         self.slowed += self.balance.speed_scale < 1.0
         rpy[:2] += self.balance.tilt_correction

@@ -15,7 +15,7 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
-from hyperpalm_schemas import BodyCommand, HealthStatus, JointTargets, keys
+from hyperpalm_schemas import BodyCommand, HealthStatus, JointTargets, SafetyLayer, keys
 
 
 def default_commander() -> str:
@@ -36,6 +36,9 @@ def params_from(settings: GaitSettings) -> GaitParams:
         yaw_accel_rps2=settings.yaw_accel_rps2,
     )
 
+
+FOLLOWING_LAYERS = (SafetyLayer.NONE, SafetyLayer.CLAMP, SafetyLayer.RATE_LIMIT)
+"""Bridge safety layers under which the servos still track the gait's targets."""
 
 REALTIME_PRIORITY = 20
 """SCHED_FIFO priority asked for where permitted, above the servo bridge (12): the trot loop is
@@ -66,6 +69,10 @@ class GaitService(Service):
         # Read on the scheduled ticks only: the bridge's 100 Hz states must not wake the loop.
         self._body_states = bus.latest(keys.BODY_STATE, wake=False)
         self._body: Measured | None = None
+        self._safety = bus.events(keys.SAFETY_STATE, wake=False)
+        self._legs_follow = True
+        """Whether the bridge last said it follows this gait (torque on, no e-stop, watchdog,
+        ramp or other commander); True until it says anything."""
         self._command: BodyCommand | None = None
         self._expires_ns = 0
         self._last_ns: int | None = None
@@ -140,7 +147,14 @@ class GaitService(Service):
         # A stalled loop must not make the feet jump: never integrate more than 3 periods.
         dt = float(np.clip(dt, 0.0, 3 * period))
         velocity, pose, origin = self._targets(now_ns)
-        q = self.controller.step(dt, velocity, pose, self._measured(now_ns))
+        for state in self._safety.drain():
+            self._legs_follow = (
+                state.torque_enabled
+                and not state.estopped
+                and state.layer in FOLLOWING_LAYERS
+                and state.lease_holder == self.commander
+            )
+        q = self.controller.step(dt, velocity, pose, self._measured(now_ns), self._legs_follow)
         self.bus.publish(
             keys.JOINT_TARGETS,
             JointTargets(

@@ -230,3 +230,25 @@ def test_a_wrong_signed_body_state_trips_the_balance_and_the_gait_runs_open_loop
     assert status == HealthStatus.DEGRADED and "balance off" in detail
     _body_state(rig, roll_deg=30.0)
     np.testing.assert_allclose(rig.tick(30).positions_rad, stance, atol=1e-6)
+
+
+def test_a_body_the_legs_are_not_moving_never_trips_the_balance() -> None:
+    from hyperpalm_schemas import SafetyLayer, SafetyState
+
+    rig = Rig(commander="gait-test")
+    rig.bus.publish(
+        keys.SAFETY_STATE,
+        SafetyState(
+            header=Header(source="servo_bridge", seq=1, stamp_ns=rig.now),
+            estopped=True,
+            torque_enabled=False,
+            layer=SafetyLayer.ESTOP,
+            lease_holder="gait-test",
+        ),
+    )
+    for _ in range(300):  # 3 s lying at 30° after an e-stop
+        _body_state(rig, roll_deg=30.0)
+        rig.tick()
+    assert rig.service.controller.balance is not None
+    assert not rig.service.controller.balance.tripped
+    assert rig.service.health()[0] == HealthStatus.OK
