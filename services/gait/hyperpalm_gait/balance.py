@@ -36,12 +36,13 @@ class BalanceGains:
     """Cap on the attitude correction, each axis."""
     placement_k_s: float = 0.14
     """Foot offset (m) per m/s of body velocity error: sqrt(h / g) for the 0.2 m stance, the
-    linear inverted pendulum's capture gain (half of it still fell in 2 of 12 stress seeds)."""
+    linear inverted pendulum's capture gain (half of it fell in 2 of 12 stress seeds in the
+    first version)."""
     placement_limit_m: float = 0.05
     """Cap on the foot offset, each axis."""
     trip_after: int = 100
-    """Measurements in a row with the tilt correction at its cap after which the feedback
-    switches itself off (1 s at 100 Hz): a loop that cannot level the body in a second is
+    """Gait ticks in a row with the tilt correction at its cap after which the feedback
+    switches itself off (about 1 s at 100 Hz): a loop that cannot level the body in a second is
     most likely wrong-signed (an IMU mounted other than configured), and would tip it."""
     slow_from_rad: float = 0.09
     """Tilt error (either axis) above which the walk is slowed..."""
@@ -87,7 +88,7 @@ class Balance:
         """Fraction of the commanded walking velocity to walk, from the governor."""
         self._saturated = 0
         self.tripped = False
-        """Switched off after trip_after saturated measurements in a row; stays off until the
+        """Switched off after trip_after saturated updates in a row; stays off until the
         gait restarts (a wrong sign does not fix itself)."""
 
     def reset(self) -> None:
