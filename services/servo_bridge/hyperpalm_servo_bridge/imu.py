@@ -111,6 +111,9 @@ class BNO055:
             "mag": stat & 3,
         }
 
+    def close(self) -> None:
+        self.bus.close()
+
 
 def open_bno055(i2c_bus: int, address: int, placement: str) -> BNO055:
     """A configured BNO055 on /dev/i2c-<i2c_bus> (needs smbus2, the ``hardware`` extra)."""

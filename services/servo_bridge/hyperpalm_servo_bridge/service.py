@@ -194,10 +194,15 @@ class ServoBridgeService(Service):
         )
 
     def _publish_body(self) -> None:
+        """The driver's body pose, or else the IMU's orientation alone (position and velocity
+        then published as not measured)."""
         body: BodyReading | None = self.driver.body()
+        measured = body is not None
         if body is None:
-            self._publish_imu()
-            return
+            q = self._read_imu()
+            if q is None:
+                return
+            body = BodyReading((0.0, 0.0, 0.0), q, (0.0, 0.0, 0.0))
         roll, pitch, yaw = euler_deg(*body.quaternion_wxyz)
         self.bus.publish(
             keys.BODY_STATE,
@@ -208,35 +213,22 @@ class ServoBridgeService(Service):
                 euler_deg=(roll, pitch, yaw),
                 velocity_mps=body.velocity_mps,
                 fallen=abs(roll) > 60.0 or abs(pitch) > 60.0,
+                position_measured=measured,
+                velocity_measured=measured,
             ),
         )
 
-    def _publish_imu(self) -> None:
-        """Orientation only: position and velocity are not measured, and say so."""
+    def _read_imu(self) -> tuple[float, float, float, float] | None:
+        """The IMU's orientation, if there is an IMU and it answers."""
         if self.imu is None:
-            return
+            return None
         try:
-            q = self.imu.quaternion()
+            return self.imu.quaternion()
         except OSError as exc:  # the gait runs open loop without it; the servos are fine
             self.imu_faults += 1
             if self.imu_faults < 3 or self.imu_faults % 1000 == 0:
                 log.warning("IMU read failed (%d so far): %s", self.imu_faults, exc)
-            return
-        if q is None:
-            return
-        roll, pitch, yaw = euler_deg(*q)
-        self.bus.publish(
-            keys.BODY_STATE,
-            BodyState(
-                header=self.header(),
-                position_m=(0.0, 0.0, 0.0),
-                quaternion_wxyz=q,
-                euler_deg=(roll, pitch, yaw),
-                fallen=abs(roll) > 60.0 or abs(pitch) > 60.0,
-                position_measured=False,
-                velocity_measured=False,
-            ),
-        )
+            return None
 
     def _publish_camera(self, now: float) -> None:
         if self.settings.camera_hz <= 0 or now < self._next_camera:
@@ -278,7 +270,7 @@ class ServoBridgeService(Service):
             log.error("torque off at shutdown failed: %s", exc)
         self.driver.close()
         if self.imu is not None:
-            self.imu.bus.close()
+            self.imu.close()
 
 
 def main() -> None:
