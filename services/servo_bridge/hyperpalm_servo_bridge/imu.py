@@ -9,7 +9,7 @@ Registers (Bosch BNO055 datasheet): CHIP_ID 0x00 = 0xA0; OPR_MODE 0x3D (CONFIG 0
 0x08; 19 ms to enter CONFIG, 7 ms to leave it); PWR_MODE 0x3E (normal 0x00); PAGE_ID 0x07;
 AXIS_MAP_CONFIG 0x41 and AXIS_MAP_SIGN 0x42 (writable in CONFIG; the placements P0-P7 of
 section 3.4, P1 the default); QUA_DATA_W_LSB 0x20..0x27 (w, x, y, z, int16 little-endian,
-2^14 LSB per unit); CALIB_STAT 0x35 (sys, gyr, acc, mag, two bits each).
+2^14 LSB per unit).
 
 Bring-up: mount the board, pick the placement whose x points forward and z up, then tilt the
 robot by hand and check the signs with ``hyperpalm echo 'hyperpalm/*/robot/body_state'``
@@ -27,7 +27,7 @@ from typing import Protocol
 
 log = logging.getLogger("hyperpalm.servo_bridge.imu")
 
-CHIP_ID, PAGE_ID, QUA_DATA_W_LSB, CALIB_STAT = 0x00, 0x07, 0x20, 0x35
+CHIP_ID, PAGE_ID, QUA_DATA_W_LSB = 0x00, 0x07, 0x20
 AXIS_MAP_CONFIG, AXIS_MAP_SIGN, OPR_MODE, PWR_MODE = 0x41, 0x42, 0x3D, 0x3E
 BNO055_ID, MODE_CONFIG, MODE_IMU, POWER_NORMAL = 0xA0, 0x00, 0x08, 0x00
 QUATERNION_LSB = 1 << 14
@@ -100,16 +100,6 @@ class BNO055:
         if norm < 0.5:  # all zeros until the first fusion output
             return None
         return (w / norm, x / norm, y / norm, z / norm)
-
-    def calibration(self) -> dict[str, int]:
-        """Calibration status 0-3 of the system, gyroscope, accelerometer and magnetometer."""
-        stat = self.bus.read_byte_data(self.address, CALIB_STAT)
-        return {
-            "sys": (stat >> 6) & 3,
-            "gyr": (stat >> 4) & 3,
-            "acc": (stat >> 2) & 3,
-            "mag": stat & 3,
-        }
 
     def close(self) -> None:
         self.bus.close()
