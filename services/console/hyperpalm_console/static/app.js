@@ -64,6 +64,10 @@ function onAck(msg) {
 
 // --- cameras ----------------------------------------------------------------------------
 // A frame message: tag byte ("H" hand, "R" robot), u32 LE JSON length, JSON metadata, JPEG.
+const shown = { hand: { latest: 0, swapped: 0 }, robot: { latest: 0, swapped: 0 } };
+// Per camera: the newest frame received, and the newest put on screen (decodes can finish out
+// of order; an older frame never replaces a newer one).
+
 function showFrame(buf) {
   const tag = String.fromCharCode(new Uint8Array(buf, 0, 1)[0]);
   const cam = tag === "H" ? "hand" : tag === "R" ? "robot" : null;
@@ -72,15 +76,22 @@ function showFrame(buf) {
   const meta = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 5, len)));
   const img = $(`${cam}-img`);
   const url = URL.createObjectURL(new Blob([buf.slice(5 + len)], { type: "image/jpeg" }));
-  const old = img.dataset.url;
-  img.onload = () => {
+  const mine = (shown[cam].latest += 1);
+  // Decoded off-screen first: Chromium blanks an <img> (naturalWidth 0) for a moment when its
+  // src moves to a new blob URL, ~3 % of the time at 30 fps, so the view flickered.
+  const next = new Image();
+  next.src = url;
+  next.decode().then(() => {
+    if (mine <= shown[cam].swapped) { URL.revokeObjectURL(url); return; }  // a newer one is up
+    shown[cam].swapped = mine;
+    const old = img.dataset.url;
+    img.dataset.url = url;
+    img.src = url;
     if (old) URL.revokeObjectURL(old);
     const lmInfo = meta.overlay ? ` · landmarks #${meta.overlay.frame_seq}` : "";
     setText(`${cam}-cam-info`, `${meta.width}×${meta.height} #${meta.seq}${lmInfo}`);
     if (cam === "hand") { overlay = meta.overlay; drawLandmarks(); }  // with its own picture
-  };
-  img.dataset.url = url;
-  img.src = url;
+  }, () => URL.revokeObjectURL(url));
   img.dataset.frames = String(Number(img.dataset.frames || 0) + 1);
   $(`${cam}-nodata`).hidden = true;
 }
