@@ -1,7 +1,9 @@
 """Typed publish/subscribe over Zenoh, and an in-memory bus with the same behaviour for tests.
 
 Callbacks never block: they decode, validate and push into a channel. Anything that fails
-to decode is counted, logged at most once per second per key, and dropped.
+to decode is counted, logged at most once per second per key, and dropped; so is a message
+stamped further in the future than ``max_future_ms`` (a forged stamp, or a sender's clock
+ahead of ours), which would otherwise outrank every honest message after it.
 """
 
 from __future__ import annotations
@@ -13,22 +15,27 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-from hyperpalm_runtime.channels import Fifo, Latest
-from hyperpalm_schemas import DecodeError, Message, decode, encode
+from hyperpalm_runtime.channels import Fifo, Latest, LatestBySource
+from hyperpalm_schemas import DecodeError, Message, decode, encode, now_ns
 from hyperpalm_schemas.keys import Topic
 
 M = TypeVar("M", bound=Message)
 RawHandler = Callable[[str, bytes], None]
 log = logging.getLogger("hyperpalm.bus")
+MAX_FUTURE_MS = 200.0
+"""Default bound on how far ahead of this machine's clock a message may be stamped."""
 
 
 class Bus(abc.ABC):
     """What a service sees of the network: typed topics for one robot."""
 
-    def __init__(self, robot: str) -> None:
+    def __init__(self, robot: str, max_future_ms: float = MAX_FUTURE_MS) -> None:
         self.robot = robot
         self.wake = threading.Event()
+        self.max_future_ns = int(max_future_ms * 1e6)
         self.malformed = 0
+        self.future = 0
+        """Messages dropped for a stamp too far ahead of this clock (counted in malformed too)."""
         self.published = 0
         self._last_warn: dict[str, float] = {}
 
@@ -44,6 +51,21 @@ class Bus(abc.ABC):
         self._subscribe_typed(topic, chan.push)
         return chan
 
+    def latest_by_source(
+        self,
+        topic: Topic[M],
+        source_of: Callable[[M], str] | None = None,
+        max_sources: int = 8,
+        wake: bool = True,
+    ) -> LatestBySource[M]:
+        """Subscribe, keeping the newest message of each sender (``header.source`` by default),
+        so that no sender can starve another by flooding the key."""
+        chan: LatestBySource[M] = LatestBySource(
+            source_of or (lambda m: m.header.source), max_sources, self.wake if wake else None
+        )
+        self._subscribe_typed(topic, chan.push)
+        return chan
+
     def events(self, topic: Topic[M], maxlen: int = 256, wake: bool = True) -> Fifo[M]:
         """Subscribe, keeping every message in order (e-stop, mode changes)."""
         chan: Fifo[M] = Fifo(maxlen, self.wake if wake else None)
@@ -53,9 +75,16 @@ class Bus(abc.ABC):
     def _subscribe_typed(self, topic: Topic[M], push: Callable[[M], None]) -> None:
         def on_raw(key: str, payload: bytes) -> None:
             try:
-                push(decode(payload, topic.message))
+                msg = decode(payload, topic.message)
             except DecodeError as exc:
                 self.note_malformed(key, exc)
+                return
+            ahead = msg.header.stamp_ns - now_ns()
+            if self.max_future_ns > 0 and ahead > self.max_future_ns:
+                self.future += 1
+                self.note_malformed(key, DecodeError(f"stamped {ahead / 1e6:.0f} ms in the future"))
+                return
+            push(msg)
 
         self.subscribe_raw(topic.pattern(self.robot), on_raw)
 
@@ -108,8 +137,8 @@ class MemoryBus(Bus):
     Several services may share one MemoryBus; ``sent`` keeps every (key, payload) for tests.
     """
 
-    def __init__(self, robot: str = "hp1") -> None:
-        super().__init__(robot)
+    def __init__(self, robot: str = "hp1", max_future_ms: float = MAX_FUTURE_MS) -> None:
+        super().__init__(robot, max_future_ms)
         self._subs: list[tuple[str, RawHandler]] = []
         self._queryables: dict[str, Callable[[], Message]] = {}
         self._tokens: set[str] = set()

@@ -65,6 +65,13 @@ class RuntimeSettings(HyperpalmSettings):
     realtime: bool = Field(
         default=True, description="let loops that ask for it (gait, servo bridge) use SCHED_FIFO"
     )
+    max_future_ms: float = Field(
+        default=200.0,
+        ge=0.0,
+        le=5000.0,
+        description="drop messages stamped further ahead of this clock (0: off); the operator "
+        "PC and robot clocks must agree closer than this (NTP)",
+    )
     switch_interval_ms: float = Field(
         default=1.0, gt=0.0, le=100.0, description="CPython GIL switch interval (default 5)"
     )

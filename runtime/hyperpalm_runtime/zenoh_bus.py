@@ -63,7 +63,7 @@ class ZenohBus(Bus):
     """A Bus on a real Zenoh session."""
 
     def __init__(self, settings: RuntimeSettings, session: zenoh.Session | None = None) -> None:
-        super().__init__(settings.robot)
+        super().__init__(settings.robot, settings.max_future_ms)
         self.session = session if session is not None else zenoh.open(zenoh_config(settings))
         self._owned = session is None
         self._lock = threading.Lock()

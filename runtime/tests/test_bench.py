@@ -14,7 +14,7 @@ from hyperpalm_runtime.bench_floor import floor_latencies_ms
 from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
 from hyperpalm_runtime.bench_report import STAGES, backlog, frame_latencies
 from hyperpalm_schemas import HandLandmarks, Header, JointTargets, keys
-from hyperpalm_schemas.samples import examples
+from hyperpalm_schemas.samples import topic_examples
 
 MS = 1_000_000
 
@@ -109,7 +109,7 @@ def test_json_safe_replaces_nan() -> None:
 def test_collector_records_headers_of_real_payloads() -> None:
     bus = MemoryBus()
     col = Collector(bus)
-    msgs = examples()
+    msgs = [m for _topic, m in topic_examples()]
     for m in msgs:  # before start(): only heard
         bus.put_raw(_key(m), _encode(m))
     col.start()

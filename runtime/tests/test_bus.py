@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import threading
 
-from hyperpalm_runtime import Fifo, Latest, MemoryBus, key_matches
-from hyperpalm_schemas import EStop, Header, Health, HealthStatus, keys
+from hyperpalm_runtime import Fifo, Latest, LatestBySource, MemoryBus, key_matches
+from hyperpalm_schemas import EStop, Header, Health, HealthStatus, keys, now_ns
 
 
 def _estop(seq: int) -> EStop:
@@ -58,6 +58,38 @@ def test_malformed_messages_are_counted_and_dropped() -> None:
     bus.publish(keys.ESTOP, _estop(1))
     assert bus.malformed == 1
     assert len(events.drain()) == 1
+
+
+def test_a_message_stamped_in_the_future_is_dropped_and_counted() -> None:
+    bus = MemoryBus(max_future_ms=200.0)
+    events = bus.events(keys.ESTOP)
+    ahead = Header(source="clock-ahead", seq=1, stamp_ns=now_ns() + 3_600 * 10**9)
+    bus.publish(keys.ESTOP, EStop(header=ahead))
+    slightly = Header(source="ntp-jitter", seq=1, stamp_ns=now_ns() + 50_000_000)
+    bus.publish(keys.ESTOP, EStop(header=slightly))
+    assert [e.header.source for e in events.drain()] == ["ntp-jitter"]
+    assert bus.future == 1 and bus.malformed == 1
+
+
+def test_latest_by_source_keeps_a_slot_per_sender_so_a_flood_cannot_starve_another() -> None:
+    chan: LatestBySource[tuple[str, int]] = LatestBySource(lambda v: v[0], max_sources=4)
+    chan.push(("holder", 1))
+    for i in range(5000):
+        chan.push(("flooder", i))
+    got = chan.take_all()
+    assert got == {"holder": ("holder", 1), "flooder": ("flooder", 4999)}
+    assert chan.take_all() == {}
+    assert chan.overwritten == 4999
+
+
+def test_latest_by_source_never_evicts_the_pinned_sender() -> None:
+    chan: LatestBySource[tuple[str, int]] = LatestBySource(lambda v: v[0], max_sources=3)
+    chan.push(("holder", 1))
+    chan.pin("holder")
+    for i in range(100):  # a sender rotating names to push the holder out
+        chan.push((f"name{i}", i))
+    got = chan.take_all()
+    assert "holder" in got and len(got) == 3 and chan.evicted == 98
 
 
 def test_a_message_of_the_wrong_type_on_a_key_is_dropped() -> None:

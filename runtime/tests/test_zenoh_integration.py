@@ -13,8 +13,8 @@ import pytest
 from hyperpalm_runtime.mcap_io import McapRecorder, read_recording
 from hyperpalm_runtime.testing import loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import MESSAGE_TYPES, decode, encode, keys, peek_type
-from hyperpalm_schemas.samples import examples, same
+from hyperpalm_schemas import MESSAGE_TYPES, decode, encode, peek_type
+from hyperpalm_schemas.samples import same, topic_examples
 
 pytestmark = pytest.mark.integration
 HERE = Path(__file__).parent
@@ -22,8 +22,7 @@ HERE = Path(__file__).parent
 
 def _publish_all(bus: ZenohBus, robot: str = "hp1") -> list[tuple[str, bytes]]:
     sent = []
-    for msg in examples():
-        topic = next(t for t in keys.TOPICS if t.message is type(msg))
+    for topic, msg in topic_examples():
         key = topic.key(robot, **{p: "sample" for p in topic.params})
         payload = encode(msg)
         bus.put_raw(key, payload)
@@ -87,8 +86,7 @@ def test_mcap_recording_replays_to_identical_messages(tmp_path: Path) -> None:
 
 def _fake_keys() -> list[tuple[str, bytes]]:
     out = []
-    for msg in examples():
-        topic = next(t for t in keys.TOPICS if t.message is type(msg))
+    for topic, msg in topic_examples():
         out.append((topic.key("hp1", **{p: "sample" for p in topic.params}), encode(msg)))
     return out
 

@@ -4,7 +4,7 @@ from hyperpalm_schemas import keys
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 from hyperpalm_schemas.codec import DecodeError, decode, encode, peek_type
-from hyperpalm_schemas.control import BodyCommand, ControlMode, ModePhase, ModeState
+from hyperpalm_schemas.control import BodyCommand, ControlMode, InputSource, ModePhase, ModeState
 from hyperpalm_schemas.hand import (
     GESTURES,
     NUM_LANDMARKS,
@@ -20,6 +20,7 @@ from hyperpalm_schemas.robot import (
     JOINTS_PER_LEG,
     LEGS,
     BodyState,
+    ClockReply,
     EStop,
     EStopReset,
     JointStates,
@@ -46,6 +47,7 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         EStopReset,
         SafetyState,
         Health,
+        ClockReply,
     )
 }
 
@@ -60,6 +62,7 @@ __all__ = [
     "BodyCommand",
     "BodyState",
     "CameraInfo",
+    "ClockReply",
     "ColorFrame",
     "ControlMode",
     "DecodeError",
@@ -73,6 +76,7 @@ __all__ = [
     "Header",
     "Health",
     "HealthStatus",
+    "InputSource",
     "JointStates",
     "JointTargets",
     "Message",

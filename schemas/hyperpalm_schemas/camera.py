@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, StrictBool, model_validator
 
 from hyperpalm_schemas.arrays import Uint8Bytes, Uint8Image, Uint16Image
 from hyperpalm_schemas.base import Message
@@ -67,6 +67,6 @@ class CameraInfo(Message):
     fy: float = Field(gt=0.0)
     cx: float
     cy: float
-    has_depth: bool
+    has_depth: StrictBool
     depth_scale_m: float = Field(default=0.001, gt=0.0, le=0.1)
     fps: float = Field(gt=0.0, le=1000.0)

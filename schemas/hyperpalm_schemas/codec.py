@@ -21,6 +21,9 @@ MAGIC = b"HPM1"
 _ALIGN = 16
 _PREFIX = struct.Struct("<4sI")
 MAX_HEADER_BYTES = 1 << 20
+MAX_DEPTH = 16
+"""Nesting deeper than any message has: a deeper body is refused before it can exhaust the
+interpreter's recursion limit (a 1 KB payload can nest 500 deep)."""
 _ZEROS = bytes(_ALIGN)
 M = TypeVar("M", bound=Message)
 _DTYPE = re.compile(r"[<>|=]?[biuf][1248]")
@@ -43,13 +46,15 @@ def _strip(value: Any, arrays: list[np.ndarray]) -> Any:
     return value
 
 
-def _restore(value: Any, arrays: list[np.ndarray]) -> Any:
+def _restore(value: Any, arrays: list[np.ndarray], depth: int = 0) -> Any:
+    if depth > MAX_DEPTH:
+        raise DecodeError(f"nested deeper than {MAX_DEPTH}")
     if isinstance(value, dict):
         if "__nd__" in value and len(value) == 1:
             return arrays[value["__nd__"]]
-        return {k: _restore(v, arrays) for k, v in value.items()}
+        return {k: _restore(v, arrays, depth + 1) for k, v in value.items()}
     if isinstance(value, list):
-        return [_restore(v, arrays) for v in value]
+        return [_restore(v, arrays, depth + 1) for v in value]
     return value
 
 
@@ -135,5 +140,5 @@ def decode(payload: bytes | memoryview, expected: type[M]) -> M:
         raise DecodeError(f"schema version {version!r}, this build speaks {SCHEMA_VERSION}")
     try:
         return expected.model_validate(body)
-    except ValidationError as exc:
-        raise DecodeError(str(exc)) from exc
+    except (ValidationError, RecursionError) as exc:
+        raise DecodeError(str(exc)[:2000]) from exc

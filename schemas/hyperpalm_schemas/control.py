@@ -4,10 +4,23 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from pydantic import Field
+from pydantic import Field, StrictBool
 
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.hand import GestureLabel
+
+
+class InputSource(StrEnum):
+    """Where the camera frames behind a command came from; real servos move only on live ones."""
+
+    LIVE = "live"
+    """A camera looking at a real hand (RealSense, webcam)."""
+    SYNTHETIC = "synthetic"
+    """The scripted demo hand or a playback file: nobody is at the controls."""
+    UNKNOWN = "unknown"
+    """Not known yet (no camera info seen): treated as synthetic."""
+    NONE = "none"
+    """No operator command at all: the gait's own stance."""
 
 
 class ControlMode(StrEnum):
@@ -32,7 +45,7 @@ class ModeState(Message):
 
     mode: ControlMode
     phase: ModePhase
-    active: bool
+    active: StrictBool
     last_gesture: GestureLabel
     reason: str = Field(default="", max_length=200, description="why the last transition happened")
     transitions: int = Field(default=0, ge=0)
@@ -46,7 +59,7 @@ class BodyCommand(Message):
     """
 
     ttl_ms: int = Field(gt=0, le=2000)
-    stop: bool = Field(default=False, description="stand still and hold the body pose")
+    stop: StrictBool = Field(default=False, description="stand still and hold the body pose")
     vx_mps: float = Field(default=0.0, ge=-0.5, le=0.5)
     vy_mps: float = Field(default=0.0, ge=-0.5, le=0.5)
     yaw_rate_rps: float = Field(default=0.0, ge=-2.0, le=2.0)
@@ -56,3 +69,6 @@ class BodyCommand(Message):
     roll_rad: float = Field(default=0.0, ge=-0.6, le=0.6)
     pitch_rad: float = Field(default=0.0, ge=-0.6, le=0.6)
     yaw_rad: float = Field(default=0.0, ge=-0.6, le=0.6)
+    input_source: InputSource = Field(
+        default=InputSource.UNKNOWN, description="the camera source the command derives from"
+    )

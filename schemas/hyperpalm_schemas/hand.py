@@ -6,7 +6,7 @@ import math
 from enum import StrEnum
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 
 from hyperpalm_schemas.base import Message, Unit, Vec3
 
@@ -45,7 +45,7 @@ class HandLandmarks(Message):
     frame_seq: int = Field(ge=0)
     image_width: int = Field(gt=0)
     image_height: int = Field(gt=0)
-    detected: bool
+    detected: StrictBool
     points_px: Landmarks | None = Field(
         default=None, description="21 x (x px right, y px down, MediaPipe relative z)"
     )
@@ -73,7 +73,7 @@ class Gesture(Message):
     raw_label: GestureLabel = Field(description="this frame's label before the stability filter")
     confidence: Unit
     probabilities: dict[GestureLabel, Unit] = Field(default_factory=dict)
-    hand_present: bool
+    hand_present: StrictBool
     processing_ms: float = Field(default=0.0, ge=0.0)
 
 
@@ -81,12 +81,12 @@ class HandPose(Message):
     """The hand's 6D pose in the camera frame (x right, y down, z forward)."""
 
     frame_seq: int = Field(ge=0)
-    valid: bool
+    valid: StrictBool
     position_m: Vec3 = (0.0, 0.0, 0.0)
     quaternion_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     euler_deg: Vec3 = Field(default=(0.0, 0.0, 0.0), description="roll, pitch, yaw")
     quality: Unit = 0.0
-    has_depth: bool = False
+    has_depth: StrictBool = False
     method: str = Field(default="robust", max_length=32)
     processing_ms: float = Field(default=0.0, ge=0.0)
 

@@ -17,6 +17,7 @@ from hyperpalm_schemas.hand import Gesture, HandLandmarks, HandPose
 from hyperpalm_schemas.health import Health
 from hyperpalm_schemas.robot import (
     BodyState,
+    ClockReply,
     EStop,
     EStopReset,
     JointStates,
@@ -102,8 +103,15 @@ TOPICS: tuple[Topic[Message], ...] = (
 
 MODES_QUERY = "modes/query"
 """Queryable (not a topic): replies with the current ModeState."""
+CLOCK_QUERY = "clock/query"
+"""Queryable (not a topic) on the robot: replies with a ClockReply stamped by the robot's clock,
+so the operator side can measure the offset between the two machines' clocks."""
 ALIVE = "alive/{service}"
 """Liveliness tokens, one per running service."""
+
+
+QUERIES: dict[str, type[Message]] = {MODES_QUERY: ModeState, CLOCK_QUERY: ClockReply}
+"""Every queryable (not a topic) and the message type of its replies."""
 
 
 def alive_key(robot: str, service: str) -> str:
@@ -112,6 +120,10 @@ def alive_key(robot: str, service: str) -> str:
 
 def modes_query_key(robot: str) -> str:
     return f"{ROOT}/{check_chunk(robot)}/{MODES_QUERY}"
+
+
+def clock_query_key(robot: str) -> str:
+    return f"{ROOT}/{check_chunk(robot)}/{CLOCK_QUERY}"
 
 
 def topic_for_key(robot: str, key: str) -> Topic[Message] | None:

@@ -5,9 +5,10 @@ from __future__ import annotations
 from enum import StrEnum
 from typing import Annotated
 
-from pydantic import Field, field_validator
+from pydantic import Field, StrictBool, field_validator
 
 from hyperpalm_schemas.base import Message, Vec3
+from hyperpalm_schemas.control import InputSource
 
 LEGS: tuple[str, ...] = ("fl", "fr", "rl", "rr")
 """Front-left, front-right, rear-left, rear-right."""
@@ -27,6 +28,9 @@ class JointTargets(Message):
     names: tuple[str, ...] = JOINT_NAMES
     positions_rad: JointVector
     commander: str = Field(min_length=1, max_length=64, description="who sends these (lease)")
+    input_source: InputSource = Field(
+        default=InputSource.UNKNOWN, description="the camera source of the command in force"
+    )
 
     @field_validator("names")
     @classmethod
@@ -43,7 +47,7 @@ class JointStates(Message):
     positions_rad: JointVector
     velocities_rps: Annotated[list[float], Field(min_length=12, max_length=12)]
     efforts_nm: Annotated[list[float], Field(min_length=12, max_length=12)]
-    torque_enabled: bool
+    torque_enabled: StrictBool
 
     @field_validator("names")
     @classmethod
@@ -64,9 +68,9 @@ class BodyState(Message):
     quaternion_wxyz: tuple[float, float, float, float]
     euler_deg: Vec3 = Field(description="roll, pitch, yaw")
     velocity_mps: Vec3 = (0.0, 0.0, 0.0)
-    fallen: bool = False
-    position_measured: bool = True
-    velocity_measured: bool = True
+    fallen: StrictBool = False
+    position_measured: StrictBool = True
+    velocity_measured: StrictBool = True
 
 
 class EStop(Message):
@@ -76,10 +80,17 @@ class EStop(Message):
 
 
 class EStopReset(Message):
-    """Clear a latched e-stop. Only the operator may send it, and only on purpose."""
+    """Clear a latched e-stop. Only the operator may send it, and only on purpose.
+
+    It names the latch it clears (``SafetyState.latch_id``), so a reset recorded or sent for an
+    earlier e-stop can never clear a later one, whatever its stamp.
+    """
 
     reason: str = Field(default="", max_length=200)
-    confirm: bool = Field(description="must be true; a reset is never implied")
+    confirm: StrictBool = Field(description="must be true; a reset is never implied")
+    latch_id: str = Field(
+        default="", max_length=64, description="the latched e-stop this clears; '' clears none"
+    )
 
 
 class SafetyLayer(StrEnum):
@@ -97,13 +108,49 @@ class SafetyLayer(StrEnum):
     LEASE = "lease"
 
 
+_INTERRUPTING = (
+    SafetyLayer.ESTOP,
+    SafetyLayer.TORQUE_OFF,
+    SafetyLayer.STARTUP_RAMP,
+    SafetyLayer.WATCHDOG_SIT,
+)
+
+
 class SafetyState(Message):
     """The servo bridge's safety state: which layer acted and why."""
 
-    estopped: bool
-    torque_enabled: bool
+    estopped: StrictBool
+    torque_enabled: StrictBool
     layer: SafetyLayer
     reason: str = Field(default="", max_length=200)
     lease_holder: str = Field(default="", max_length=64)
     rejected: int = Field(default=0, ge=0)
     clamped: int = Field(default=0, ge=0)
+    latch_id: str = Field(
+        default="", max_length=64, description="id of the latched e-stop (a reset must name it)"
+    )
+
+    @property
+    def following(self) -> bool:
+        """Torque on, no e-stop, and the servos tracking their commander's targets right now
+        (not held, sitting, ramping, or refusing a message)."""
+        return (
+            self.torque_enabled
+            and not self.estopped
+            and self.layer in (SafetyLayer.NONE, SafetyLayer.CLAMP, SafetyLayer.RATE_LIMIT)
+        )
+
+    @property
+    def interrupted(self) -> bool:
+        """The robot stopped following altogether (e-stop, torque off, watchdog sit, a start-up
+        or hand-over ramp): motion needs a fresh operator intent once it is ready again."""
+        return self.estopped or not self.torque_enabled or self.layer in _INTERRUPTING
+
+    @property
+    def ready(self) -> bool:
+        """Ready for the operator to engage: not interrupted and not holding on its watchdog."""
+        return not self.interrupted and self.layer is not SafetyLayer.WATCHDOG_HOLD
+
+
+class ClockReply(Message):
+    """The robot's answer to a clock query: its header stamp is the robot's clock at replying."""

@@ -10,8 +10,10 @@ from hyperpalm_schemas.control import BodyCommand, ControlMode, ModePhase, ModeS
 from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks, HandPose
 from hyperpalm_schemas.header import Header
 from hyperpalm_schemas.health import Health, HealthStatus
+from hyperpalm_schemas.keys import TOPICS, Topic
 from hyperpalm_schemas.robot import (
     BodyState,
+    ClockReply,
     EStop,
     EStopReset,
     JointStates,
@@ -132,10 +134,17 @@ def examples(seq: int = 1) -> list[Message]:
             euler_deg=(0.0, 0.0, 0.0),
         ),
         EStop(header=h, reason="button"),
-        EStopReset(header=h, reason="operator", confirm=True),
+        EStopReset(header=h, reason="operator", confirm=True, latch_id="3f2a9c"),
         SafetyState(header=h, estopped=False, torque_enabled=True, layer=SafetyLayer.NONE),
+        ClockReply(header=h),
         Health(header=h, service="sample", status=HealthStatus.OK, tick_hz=30.0, ticks=10),
     ]
+
+
+def topic_examples() -> list[tuple[Topic[Message], Message]]:
+    """Each example sent on a topic, with its topic (query replies such as ClockReply have none)."""
+    by_type = {t.message: t for t in TOPICS}
+    return [(by_type[type(m)], m) for m in examples() if type(m) in by_type]
 
 
 def same(a: Message, b: Message) -> bool:

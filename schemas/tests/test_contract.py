@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import msgpack
 import numpy as np
@@ -14,11 +15,15 @@ from pydantic import ValidationError
 
 from hyperpalm_schemas import (
     MESSAGE_TYPES,
+    BodyCommand,
     DecodeError,
     DepthFrame,
+    EStopReset,
     HandPose,
     Header,
     JointTargets,
+    SafetyLayer,
+    SafetyState,
     decode,
     encode,
     keys,
@@ -39,7 +44,8 @@ def test_every_key_is_a_valid_key_expression(topic: keys.Topic) -> None:
 def test_keys_are_declared_once() -> None:
     names = [t.name for t in keys.TOPICS]
     assert len(names) == len(set(names))
-    assert {t.message.__name__ for t in keys.TOPICS} == set(MESSAGE_TYPES)
+    replies = {m.__name__ for m in keys.QUERIES.values()}
+    assert {t.message.__name__ for t in keys.TOPICS} | replies == set(MESSAGE_TYPES)
 
 
 def test_bad_robot_ids_are_refused() -> None:
@@ -151,3 +157,40 @@ def test_an_array_table_naming_anything_but_a_plain_number_is_refused(dtype: str
     forged = _PREFIX.pack(MAGIC, len(packed)) + packed + payload[_PREFIX.size + hlen :]
     with pytest.raises(DecodeError):
         decode(forged, DepthFrame)
+
+
+@pytest.mark.parametrize("depth", [17, 200, 500, 1000])
+def test_a_deeply_nested_payload_is_a_decode_error(depth: int) -> None:
+    nested: list[object] = []
+    for _ in range(depth):
+        nested = [nested]
+    body = {"t": "JointTargets", "d": {"header": {"schema_version": 1}, "names": nested}, "a": []}
+    head = msgpack.packb(body)
+    payload = struct.pack("<4sI", MAGIC, len(head)) + head
+    assert len(payload) < 1100
+    with pytest.raises(DecodeError):
+        decode(payload, JointTargets)
+
+
+@pytest.mark.parametrize("value", [1, 1.0, "true", "yes", "on"])
+def test_booleans_are_strict_so_a_reset_is_only_confirmed_by_true(value: object) -> None:
+    h = Header.make("op", 1).model_dump()
+    with pytest.raises(ValidationError):
+        EStopReset.model_validate({"header": h, "confirm": value, "latch_id": "x"})
+    with pytest.raises(ValidationError):
+        BodyCommand.model_validate({"header": h, "ttl_ms": 100, "stop": value})
+
+
+def test_safety_state_following_means_torque_on_no_estop_and_tracking() -> None:
+    h = Header.make("sb", 1)
+    follow = SafetyState(header=h, estopped=False, torque_enabled=True, layer=SafetyLayer.NONE)
+    assert follow.following
+    for layer in (SafetyLayer.STARTUP_RAMP, SafetyLayer.WATCHDOG_HOLD, SafetyLayer.LEASE):
+        assert not follow.model_copy(update={"layer": layer}).following
+    assert not follow.model_copy(update={"torque_enabled": False}).following
+    assert not follow.model_copy(update={"estopped": True}).following
+    hold = follow.model_copy(update={"layer": SafetyLayer.WATCHDOG_HOLD})
+    assert not hold.interrupted and not hold.ready
+    for layer in (SafetyLayer.STARTUP_RAMP, SafetyLayer.WATCHDOG_SIT, SafetyLayer.ESTOP):
+        assert follow.model_copy(update={"layer": layer}).interrupted
+    assert follow.ready and follow.model_copy(update={"layer": SafetyLayer.CLAMP}).ready
