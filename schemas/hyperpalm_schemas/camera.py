@@ -9,6 +9,7 @@ from pydantic import Field, StrictBool, model_validator
 
 from hyperpalm_schemas.arrays import Uint8Bytes, Uint8Image, Uint16Image
 from hyperpalm_schemas.base import Message
+from hyperpalm_schemas.control import InputSource
 
 
 class ColorFrame(Message):
@@ -70,3 +71,7 @@ class CameraInfo(Message):
     has_depth: StrictBool
     depth_scale_m: float = Field(default=0.001, gt=0.0, le=0.1)
     fps: float = Field(gt=0.0, le=1000.0)
+    input_source: InputSource = Field(
+        default=InputSource.UNKNOWN,
+        description="live (a camera on a real hand) or synthetic (demo, playback)",
+    )

@@ -49,6 +49,12 @@ class ModeState(Message):
     last_gesture: GestureLabel
     reason: str = Field(default="", max_length=200, description="why the last transition happened")
     transitions: int = Field(default=0, ge=0)
+    blocked: str = Field(
+        default="",
+        max_length=200,
+        description="why the operator cannot engage now (robot not ready, input too slow or "
+        "late, clocks apart); '' when an Open may engage",
+    )
 
 
 class BodyCommand(Message):
