@@ -25,6 +25,8 @@ def safety_config(s: ServoBridgeSettings, limits: RobotLimits) -> SafetyConfig:
         ramp_s=s.startup_ramp_s,
         lease_s=s.lease_ms / 1e3,
         max_age_s=s.max_target_age_ms / 1e3,
+        max_driver_faults=s.max_bus_faults,
+        refuse_synthetic=s.driver in _HARDWARE and not s.allow_synthetic_input,
     )
 
 

@@ -1,19 +1,23 @@
 """The safety chain between joint targets and the servos: pure logic, time passed in by the caller.
 
-Every target goes through, in order: reject (NaN/inf, wrong joint set, stale or replayed),
-lease (one commander at a time), clamp to joint limits; every output through the start-up
-ramp or the rate limit. The watchdog holds, then sits and releases torque when targets stop;
-the e-stop latches torque off until an explicit, confirmed reset.
+Every target goes through, in order: reject (NaN/inf, wrong joint set, stale or replayed,
+derived from a synthetic camera when the servos are real), lease (one commander at a time,
+taken over only once its holder is silent), clamp to joint limits; every output through the
+start-up ramp or the rate limit. The watchdog holds, then sits and releases torque when targets
+stop; the e-stop latches torque off until a confirmed reset that names that latch. Torque comes
+on only after the goal register took the ramp's first pose; any driver failure on the way
+turns it off again, and failures on consecutive ticks latch the e-stop.
 """
 
 from __future__ import annotations
 
+import secrets
 from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
 
-from hyperpalm_schemas import JOINT_NAMES, JointTargets, SafetyLayer
+from hyperpalm_schemas import JOINT_NAMES, InputSource, JointTargets, SafetyLayer
 
 _TRANSIENT = (SafetyLayer.REJECT, SafetyLayer.LEASE, SafetyLayer.CLAMP, SafetyLayer.RATE_LIMIT)
 _MAX_DT_S = 0.05
@@ -63,6 +67,11 @@ class SafetyConfig:
     """Refuse torque if the measured pose is further than this outside the limits."""
     sticky_s: float = 0.5
     """How long a one-off layer (reject, lease, clamp, rate limit) stays the reported one."""
+    max_driver_faults: int = 10
+    """Consecutive ticks with a failed driver call that latch the e-stop."""
+    refuse_synthetic: bool = False
+    """Refuse targets derived from a demo or playback camera (or of unknown source): set for
+    real servos, so a scripted hand can never drive hardware by accident."""
 
     def __post_init__(self) -> None:
         for name in ("lower", "upper", "sit_pose"):
@@ -84,10 +93,15 @@ class SafetyConfig:
 
 @dataclass(frozen=True)
 class Command:
-    """What to send to the driver this tick: positions only while torque is on."""
+    """What to send to the driver this tick: positions only while torque is on.
+
+    ``enable``: torque is off at the driver and must come on this tick: write ``positions`` to
+    the goal register first, then enable torque, and report both with ``torque_result``.
+    """
 
     torque: bool
     positions: np.ndarray | None
+    enable: bool = False
 
 
 @dataclass
@@ -96,6 +110,8 @@ class Counters:
     clamped: int = 0
     lease_refused: int = 0
     rate_limited: int = 0
+    resets_refused: int = 0
+    torque_on_failed: int = 0
 
 
 @dataclass
@@ -132,24 +148,73 @@ class SafetyChain:
         self._phase_reason = "waiting for a commander"
         self._handover = False
         """A new commander took the lease: its targets start with a ramp, not a jump."""
+        self.latch_id = ""
+        """The latched e-stop's id ('' while none is latched): a reset must name it."""
+        self._driver_torque = False
+        """Whether the driver confirmed torque on (goal written, torque enabled)."""
+        self.driver_faults = 0
+        """Consecutive ticks in which a driver call failed."""
 
     # --- inputs ------------------------------------------------------------------------
     def estop(self, now: float, reason: str = "") -> None:
         """Latch the e-stop: torque off now, every target ignored until ``reset``."""
         if self.phase != Phase.ESTOP:
             self._set_phase(Phase.ESTOP, f"e-stop: {reason or 'no reason given'}")
+            # Random, not a counter: a restarted bridge must not reuse an id a recorded reset
+            # names.
+            self.latch_id = secrets.token_hex(8)
         self._drop_lease()
 
-    def reset(self, now: float, confirm: bool, reason: str = "") -> bool:
-        """Clear a latched e-stop; only with ``confirm``. Torque stays off until new targets."""
+    def reset(self, now: float, confirm: object, latch_id: str, reason: str = "") -> bool:
+        """Clear the latched e-stop named ``latch_id``, only with ``confirm`` exactly True.
+        Torque stays off until new targets arrive, and they start with the ramp."""
         if self.phase != Phase.ESTOP:
             return False
-        if not confirm:
-            self._notes.note(SafetyLayer.ESTOP, now, "reset refused: confirm is false")
+        problem = ""
+        if confirm is not True:
+            problem = "confirm is not true"
+        elif latch_id != self.latch_id:
+            problem = f"it names latch {latch_id[:16]!r}, the latched e-stop is {self.latch_id!r}"
+        if problem:
+            self.counters.resets_refused += 1
+            self._notes.note(SafetyLayer.ESTOP, now, f"reset refused: {problem}")
             return False
         self._set_phase(Phase.OFF, f"e-stop reset: {reason or 'no reason given'}")
+        self.latch_id = ""
         self._target, self._target_time = None, -1e18
         return True
+
+    def driver_tick(self, now: float, failed: str) -> bool:
+        """Count this tick's driver failure (``failed`` says which call, '' for none); True if
+        the failures on consecutive ticks just latched the e-stop."""
+        self.driver_faults = self.driver_faults + 1 if failed else 0
+        if self.driver_faults < self.cfg.max_driver_faults or self.estopped:
+            return False
+        self.estop(now, f"driver failed {self.driver_faults} ticks in a row ({failed})"[:190])
+        return True
+
+    def torque_result(self, now: float, ok: bool, problem: str = "") -> None:
+        """The driver's answer to a Command with ``enable``: both calls done, or not. A failure
+        leaves torque off (the caller turns it off) and the next fresh target starts over."""
+        if ok:
+            self._driver_torque = True
+            return
+        self.counters.torque_on_failed += 1
+        self._driver_torque = False
+        self._set_phase(Phase.OFF, f"torque-on failed, torque off: {problem}"[:190])
+
+    def offer_latest(self, now: float, latest: dict[str, JointTargets]) -> JointTargets | None:
+        """Offer each commander's newest targets, the lease holder's first, so that no other
+        sender can take the lease while the holder speaks; the accepted message, if any."""
+        accepted = None
+        holder = latest.get(self.lease_holder)
+        ordered = ([holder] if holder is not None else []) + [
+            m for c, m in latest.items() if c != self.lease_holder
+        ]
+        for msg in ordered:
+            if self.offer(now, msg):
+                accepted = msg
+        return accepted
 
     def offer(self, now: float, msg: JointTargets) -> bool:
         """Check one JointTargets message; True if it became the current target."""
@@ -197,6 +262,11 @@ class SafetyChain:
         age = now - msg.header.stamp_ns / 1e9
         if self.cfg.max_age_s > 0 and abs(age) > self.cfg.max_age_s:
             return f"stamp {age * 1e3:.0f} ms from now"
+        if self.cfg.refuse_synthetic and msg.input_source in (
+            InputSource.SYNTHETIC,
+            InputSource.UNKNOWN,
+        ):
+            return f"derived from a {msg.input_source} camera source: real servos refuse it"
         return ""
 
     def _lease_ok(self, now: float, commander: str) -> bool:
@@ -222,12 +292,12 @@ class SafetyChain:
             self._notes.note(SafetyLayer.LEASE, now, f"lease of {self.lease_holder} expired")
             self._drop_lease()
         if self.phase == Phase.ESTOP or (self.phase == Phase.OFF and not self._fresh(now)):
-            return Command(False, None)
+            return self._torque_off()
         if self.phase == Phase.OFF:
             start = self._measured if self._measured is not None else self._cmd
             if start is not None and not self._plausible(start):
                 self._phase_reason = "measured pose far outside the joint limits: check calibration"
-                return Command(False, None)
+                return self._torque_off()
             self._start_ramp(now, start)
         else:
             resumed = self.phase == Phase.SIT and self._fresh(now)
@@ -236,7 +306,14 @@ class SafetyChain:
                 self._start_ramp(now, self._cmd)
         self._handover = False
         self._watchdog(now)
-        return self._advance(now, dt)
+        cmd = self._advance(now, dt)
+        if not cmd.torque:
+            return self._torque_off()
+        return Command(True, cmd.positions, enable=not self._driver_torque)
+
+    def _torque_off(self) -> Command:
+        self._driver_torque = False
+        return Command(False, None)
 
     def _fresh(self, now: float) -> bool:
         return self._target is not None and now - self._target_time <= self.cfg.hold_after_s

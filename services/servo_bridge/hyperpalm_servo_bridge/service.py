@@ -12,6 +12,7 @@ from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import (
     BodyState,
+    ClockReply,
     ColorFrame,
     HealthStatus,
     JointStates,
@@ -58,13 +59,13 @@ class ServoBridgeService(Service):
         self.driver.open()
         self.driver.set_torque(False)
         self.torque_on = False
-        self.targets = bus.latest(keys.JOINT_TARGETS)
+        # A slot per commander: a flood from one sender cannot starve the lease holder's stream.
+        self.targets = bus.latest_by_source(keys.JOINT_TARGETS, lambda m: m.commander)
         self.estops = bus.events(keys.ESTOP)
         self.resets = bus.events(keys.ESTOP_RESET)
-        self.faults = 0
-        """Consecutive ticks in which a driver call failed."""
         self.fault_total = 0
-        self._tick_failed = False
+        self._tick_failed = ""
+        """Which driver call failed this tick ('' for none)."""
         self._last_fault = ""
         self._origin_ns = 0
         self._last_q: np.ndarray | None = None
@@ -73,75 +74,76 @@ class ServoBridgeService(Service):
         self._next_state = 0.0
         self._next_camera = 0.0
         self._next_torque_off = 0.0
-        self._latched_ns = 0
-        """When the current e-stop latched: a reset stamped before it is a replay or stale."""
+        # Replies come from a Zenoh thread; a header is safe to make there (atomic seq).
+        bus.declare_queryable(
+            keys.clock_query_key(bus.robot), lambda: ClockReply(header=self.header())
+        )
 
     def wants_early_tick(self) -> bool:
         """E-stops and resets at once; joint targets only when they carry a new camera frame
         (the gait's 100 Hz stream otherwise lands on the bridge's own 100 Hz ticks)."""
         if len(self.estops) or len(self.resets):
             return True
-        new = self.targets.waiting()
-        return new is not None and new.header.origin_stamp_ns not in (0, self._origin_ns)
+        return any(
+            m.header.origin_stamp_ns not in (0, self._origin_ns) for m in self.targets.waiting()
+        )
 
     def tick(self, now_ns: int) -> None:
         now = now_ns / 1e9
         # Resets before e-stops, so an e-stop arriving in the same tick always wins.
         for reset in self.resets.drain():
-            if self.chain.estopped and reset.header.stamp_ns < self._latched_ns:
-                log.warning(
-                    "e-stop reset from %s refused: older than the e-stop", reset.header.source
-                )
-            elif self.chain.reset(now, reset.confirm, reset.reason):
-                log.warning("e-stop reset: %s", reset.reason)
+            if self.chain.reset(now, reset.confirm, reset.latch_id, reset.reason):
+                log.warning("e-stop reset by %s: %s", reset.header.source, reset.reason)
+            elif self.chain.estopped:
+                log.warning("e-stop reset from %s refused", reset.header.source)
         for stop in self.estops.drain():
             if not self.chain.estopped:
                 log.warning("E-STOP from %s: %s", stop.header.source, stop.reason)
-                self._latched_ns = now_ns
             self.chain.estop(now, f"{stop.header.source}: {stop.reason}")
-        msg = self.targets.take()
-        if msg is not None and self.chain.offer(now, msg):
+        msg = self.chain.offer_latest(now, self.targets.take_all())
+        self.targets.pin(self.chain.lease_holder)
+        if msg is not None:
             self._origin_ns = msg.header.origin_stamp_ns
         measured = self._guard(self.driver.read_positions, "read")
         cmd = self.chain.step(now, measured)
         self._apply(now, cmd)
-        self._count_faults(now)
+        if self.chain.driver_tick(now, self._tick_failed):
+            self._apply(now, Command(False, None))
+        self._tick_failed = ""
         self._publish_joints(now, measured, cmd)
         self._publish_safety(now)
         self._publish_body()
         self._publish_camera(now)
 
-    def _guard(self, call: Callable[..., object], what: str, *args: object) -> np.ndarray | None:
-        """Run a driver call; a failure marks this tick as failed instead of raising."""
+    def _call(self, call: Callable[..., object], what: str, *args: object) -> tuple[bool, object]:
+        """Run a driver call: (True, its result), or (False, None) with this tick marked failed."""
         try:
-            result = call(*args)
+            return True, call(*args)
         except Exception as exc:
             self.fault_total += 1
-            self._tick_failed = True
-            if self.faults < 3 or self.faults % 100 == 0:
-                log.error("driver %s failed (%d ticks in a row): %s", what, self.faults + 1, exc)
-            self._last_fault = f"{what}: {exc}"
-            return None
+            self._tick_failed = self._last_fault = f"{what}: {exc}"[:150]
+            faults = self.chain.driver_faults
+            if faults < 3 or faults % 100 == 0:
+                log.error("driver %s failed (%d ticks in a row): %s", what, faults + 1, exc)
+            return False, None
+
+    def _guard(self, call: Callable[..., object], what: str, *args: object) -> np.ndarray | None:
+        """A driver call whose array result (or None on failure) is all that matters."""
+        result = self._call(call, what, *args)[1]
         return result if isinstance(result, np.ndarray) else None
 
-    def _count_faults(self, now: float) -> None:
-        """Consecutive failing ticks latch the e-stop: a bus that cannot be trusted stops all."""
-        self.faults = self.faults + 1 if self._tick_failed else 0
-        self._tick_failed = False
-        if self.faults >= self.settings.max_bus_faults and not self.chain.estopped:
-            self._latched_ns = int(now * 1e9)
-            self.chain.estop(
-                now, f"driver failed {self.faults} ticks in a row ({self._last_fault})"[:190]
-            )
-            self._apply(now, Command(False, None))
-
     def _apply(self, now: float, cmd: Command) -> None:
-        if cmd.torque and cmd.positions is not None:
-            if not self.torque_on:
-                # The goal register first, so enabling torque cannot jump to a stale goal.
-                self._guard(self.driver.write_positions, "write", cmd.positions)
-                self._guard(self.driver.set_torque, "torque on", True)
-                self.torque_on = True
+        if cmd.enable and cmd.positions is not None:
+            # The goal register first, so enabling torque cannot jump to a stale goal; if
+            # either call fails, torque goes (back) off and the chain starts over.
+            ok = self._call(self.driver.write_positions, "goal before torque on", cmd.positions)[0]
+            ok = ok and self._call(self.driver.set_torque, "torque on", True)[0]
+            self.chain.torque_result(now, ok, self._last_fault)
+            self.torque_on = ok
+            if not ok:
+                self._call(self.driver.set_torque, "torque off", False)
+                self._next_torque_off = now + self.settings.safety_period_s
+        elif cmd.torque and cmd.positions is not None:
             self._guard(self.driver.write_positions, "write", cmd.positions)
         elif self.torque_on or now >= self._next_torque_off:
             # Broadcast torque-off has no reply, so repeat it while torque should be off.
@@ -175,7 +177,8 @@ class ServoBridgeService(Service):
     def _publish_safety(self, now: float) -> None:
         layer, reason = self.chain.layer(now)
         c = self.chain.counters
-        state = (layer, self.chain.estopped, self.torque_on, self.chain.lease_holder)
+        chain = self.chain
+        state = (layer, chain.estopped, self.torque_on, chain.lease_holder, chain.latch_id)
         if state == self._published_state and now < self._next_state:
             return
         self._published_state, self._next_state = state, now + self.settings.safety_period_s
@@ -190,6 +193,7 @@ class ServoBridgeService(Service):
                 lease_holder=self.chain.lease_holder,
                 rejected=c.rejected + c.lease_refused,
                 clamped=c.clamped,
+                latch_id=self.chain.latch_id,
             ),
         )
 
@@ -252,8 +256,9 @@ class ServoBridgeService(Service):
 
     def health(self) -> tuple[HealthStatus, str]:
         layer, reason = self.chain.layer(self.chain.last_step_s)
-        if self.faults:
-            return HealthStatus.ERROR, f"driver failing ({self.faults} ticks): {self._last_fault}"
+        faults = self.chain.driver_faults
+        if faults:
+            return HealthStatus.ERROR, f"driver failing ({faults} ticks): {self._last_fault}"
         if self.chain.estopped:
             return HealthStatus.DEGRADED, reason
         detail = f"{layer.value}: {reason}" if layer != SafetyLayer.NONE else reason

@@ -60,6 +60,11 @@ class ServoBridgeSettings(HyperpalmSettings):
     )
     safety_period_s: float = Field(default=0.5, gt=0.0, description="SafetyState heartbeat")
     camera_hz: float = Field(default=10.0, ge=0.0, description="robot camera rate; 0 = off")
+    allow_synthetic_input: bool = Field(
+        default=False,
+        description="let a real servo driver move on commands derived from a demo or playback "
+        "camera (bench tests on purpose); the sim and dry-run drivers always may",
+    )
     max_bus_faults: int = Field(
         default=10,
         ge=1,

@@ -115,7 +115,7 @@ def test_a_failing_imu_stops_the_body_state_but_never_the_robot() -> None:
     fake.fail = True
     for k in range(50):  # well past max_bus_faults (10) ticks
         svc.tick(1_000_000_000 + k * 10_000_000)
-    assert not svc.chain.estopped and svc.faults == 0
+    assert not svc.chain.estopped and svc.chain.driver_faults == 0
     assert svc.imu_faults == 50 and not svc.bus.messages(keys.BODY_STATE)
     assert "imu faults 50" in svc.health()[1]
     svc.close()

@@ -6,10 +6,11 @@ import itertools
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hyperpalm_schemas import JOINT_NAMES, Header, JointTargets, SafetyLayer
+from hyperpalm_schemas import JOINT_NAMES, Header, InputSource, JointTargets, SafetyLayer
 from hyperpalm_servo_bridge.limits import robot_limits, sit_pose, stand_pose
 from hyperpalm_servo_bridge.safety import Command, Phase, SafetyChain, SafetyConfig
 
@@ -217,9 +218,9 @@ def test_estop_latches_and_only_a_confirmed_reset_clears_it() -> None:
         cmd = clock.tick(STAND)
         assert not cmd.torque and cmd.positions is None
     assert chain.layer(clock.t)[0] == SafetyLayer.ESTOP
-    assert not chain.reset(clock.t, confirm=False)
+    assert not chain.reset(clock.t, confirm=False, latch_id=chain.latch_id)
     assert chain.estopped
-    assert chain.reset(clock.t, confirm=True, reason="checked")
+    assert chain.reset(clock.t, confirm=True, latch_id=chain.latch_id, reason="checked")
     assert not chain.estopped
     cmd = clock.tick(measured=SIT)
     assert not cmd.torque  # a reset alone never moves anything
@@ -308,3 +309,77 @@ def test_hold_can_settle_slowly_to_the_stance_instead() -> None:
         assert np.max(np.abs(cmd.positions - prev)) <= 0.5 * DT + 1e-9
         prev = cmd.positions
     np.testing.assert_allclose(prev, STAND)  # 0.4 rad at 0.5 rad/s: there within 0.8 s
+
+
+def test_a_reset_clears_only_the_latch_it_names_so_a_replayed_reset_never_clears_a_later_one() -> (
+    None
+):
+    chain, clock = started()
+    chain.estop(clock.t, "first")
+    first = chain.latch_id
+    assert first and chain.reset(clock.t, confirm=True, latch_id=first)
+    assert chain.latch_id == ""
+    chain.estop(clock.t + 1.0, "second")
+    assert chain.latch_id != first
+    # The first reset replayed, whatever its stamp (the chain never looks at one): refused.
+    assert not chain.reset(clock.t + 3.6e7, confirm=True, latch_id=first)
+    assert not chain.reset(clock.t, confirm=True, latch_id="")
+    assert chain.estopped and chain.counters.resets_refused == 2
+    assert "reset refused" in chain.layer(clock.t)[1] or chain.estopped
+
+
+@pytest.mark.parametrize("confirm", [1, 1.0, "true", "yes", [True]])
+def test_only_the_boolean_true_confirms_a_reset(confirm: object) -> None:
+    chain, clock = started()
+    chain.estop(clock.t, "x")
+    assert not chain.reset(clock.t, confirm=confirm, latch_id=chain.latch_id)
+    assert chain.estopped
+
+
+def test_torque_comes_on_only_after_the_goal_is_written_and_a_failure_turns_it_off() -> None:
+    chain = SafetyChain(config())
+    clock = Clock(chain)
+    cmd = clock.tick(STAND, SIT)
+    assert cmd.torque and cmd.enable  # first tick: write the goal, then enable
+    chain.torque_result(clock.t, ok=False, problem="goal write: bus timeout")
+    assert not chain.torque and chain.counters.torque_on_failed == 1
+    cmd = clock.tick(STAND, SIT)
+    assert cmd.enable  # tries again from the measured pose, never from a stale goal
+    np.testing.assert_allclose(cmd.positions, SIT, atol=0.05)
+    chain.torque_result(clock.t, ok=True)
+    cmd = clock.tick(STAND, SIT)
+    assert cmd.torque and not cmd.enable
+
+
+def test_failures_on_consecutive_ticks_latch_the_estop() -> None:
+    chain, clock = started(max_driver_faults=3)
+    assert not chain.driver_tick(clock.t, "read: timeout")
+    assert not chain.driver_tick(clock.t, "")  # a good tick in between starts the count over
+    assert not chain.driver_tick(clock.t, "read: timeout")
+    assert not chain.driver_tick(clock.t, "read: timeout")
+    assert chain.driver_tick(clock.t, "read: timeout")
+    assert chain.estopped and "read: timeout" in chain.layer(clock.t)[1]
+
+
+def test_a_flooding_sender_never_takes_the_lease_while_its_holder_speaks() -> None:
+    chain, clock = started()
+    for i in range(500):
+        # Each tick sees the holder's newest message and the flooder's: holder first.
+        flood = clock.msg(STAND + 0.3, commander="flooder")
+        holder = clock.msg(STAND)
+        accepted = chain.offer_latest(clock.t, {"flooder": flood, "gait": holder})
+        assert accepted is holder, i
+        clock.tick()
+    assert chain.lease_holder == "gait" and chain.counters.lease_refused == 500
+
+
+def test_real_servos_refuse_targets_derived_from_a_synthetic_camera() -> None:
+    chain = SafetyChain(config(refuse_synthetic=True))
+    clock = Clock(chain)
+    for source in (InputSource.SYNTHETIC, InputSource.UNKNOWN):
+        msg = clock.msg(STAND).model_copy(update={"input_source": source})
+        assert not chain.offer(clock.t, msg)
+        assert "camera source" in chain.layer(clock.t)[1] or chain.counters.rejected
+    for source in (InputSource.LIVE, InputSource.NONE):
+        msg = clock.msg(STAND).model_copy(update={"input_source": source})
+        assert chain.offer(clock.t, msg)

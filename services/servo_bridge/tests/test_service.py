@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_schemas import EStop, EStopReset, Header, JointTargets, SafetyLayer, keys
+from hyperpalm_schemas import (
+    ClockReply,
+    EStop,
+    EStopReset,
+    Header,
+    JointTargets,
+    SafetyLayer,
+    keys,
+)
 from hyperpalm_servo_bridge.drivers.base import BodyReading, create, names
 from hyperpalm_servo_bridge.drivers.dry_run import DryRunDriver
 from hyperpalm_servo_bridge.frames import jpeg_size
@@ -82,15 +92,19 @@ def test_estop_from_anyone_latches_and_needs_confirmed_reset() -> None:
     assert not rig.driver.torque and rig.driver.writes == writes
     last = rig.bus.messages(keys.SAFETY_STATE)[-1]
     assert last.estopped and last.layer == SafetyLayer.ESTOP and "console" in last.reason
-    rig.bus.publish(keys.ESTOP_RESET, EStopReset(header=rig.header(), confirm=False))
+    latch = last.latch_id
+    rig.bus.publish(
+        keys.ESTOP_RESET, EStopReset(header=rig.header(), confirm=False, latch_id=latch)
+    )
     rig.run(10, STAND)
     assert rig.bus.messages(keys.SAFETY_STATE)[-1].estopped
     # a reset and a new e-stop in the same tick: the e-stop wins
-    rig.bus.publish(keys.ESTOP_RESET, EStopReset(header=rig.header(), confirm=True))
+    rig.bus.publish(keys.ESTOP_RESET, EStopReset(header=rig.header(), confirm=True, latch_id=latch))
     rig.bus.publish(keys.ESTOP, EStop(header=rig.header("pendant")))
     rig.run(5, STAND)
     assert rig.bus.messages(keys.SAFETY_STATE)[-1].estopped
-    rig.bus.publish(keys.ESTOP_RESET, EStopReset(header=rig.header(), confirm=True))
+    reset = EStopReset(header=rig.header(), confirm=True, latch_id=rig.svc.chain.latch_id)
+    rig.bus.publish(keys.ESTOP_RESET, reset)
     rig.run(1)
     assert not rig.bus.messages(keys.SAFETY_STATE)[-1].estopped
     rig.run(5, STAND)
@@ -173,3 +187,47 @@ def test_estops_and_targets_from_a_new_frame_act_before_the_scheduled_tick() -> 
     rig.run(1)
     rig.bus.publish(keys.ESTOP, EStop(header=rig.header("console"), reason="now"))
     assert rig.svc.wants_early_tick(), "an e-stop never waits for the tick"
+
+
+def test_a_goal_write_that_fails_before_torque_on_leaves_torque_off() -> None:
+    class FailsFirstGoal(DryRunDriver):
+        failures = 1
+
+        def write_positions(self, positions_rad: np.ndarray) -> None:
+            if not self.torque and self.failures:
+                self.failures -= 1
+                raise OSError("goal write timed out")
+            super().write_positions(positions_rad)
+
+    driver = FailsFirstGoal(initial_rad=SIT)
+    rig = Rig(driver=driver)
+    rig.run(1, STAND)
+    assert not driver.torque and driver.history == []  # the failed write kept torque off
+    assert rig.bus.messages(keys.SAFETY_STATE)[-1].torque_enabled is False
+    rig.run(80, STAND)
+    assert driver.torque
+    # Torque came on right after a goal write that succeeded, holding the measured pose.
+    first_on = next(i for i, (torque, _q) in enumerate(driver.history) if torque)
+    assert first_on >= 1 and not driver.history[first_on - 1][0]
+    np.testing.assert_allclose(driver.history[first_on - 1][1], SIT, atol=1e-9)
+
+
+def test_a_flood_from_a_second_commander_never_takes_the_lease() -> None:
+    rig = Rig()
+    rig.run(80, STAND)
+    for _ in range(300):
+        rig.target(STAND)
+        for _ in range(50):  # 5,000 messages a second against the gait's 100
+            rig.target(STAND + 0.6, commander="intruder")
+        rig.svc.tick(rig.now)
+        rig.now += TICK_NS
+    assert rig.svc.chain.lease_holder == "gait"
+    np.testing.assert_allclose(rig.driver.positions, STAND, atol=1e-9)
+
+
+def test_the_bridge_answers_clock_queries_with_its_own_clock() -> None:
+    rig = Rig()
+    before = time.time_ns()
+    reply = rig.bus.query(keys.clock_query_key("hp1"), ClockReply)
+    assert reply is not None and before <= reply.header.stamp_ns <= time.time_ns()
+    assert reply.header.source == "servo_bridge"
