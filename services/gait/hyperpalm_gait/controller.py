@@ -11,7 +11,7 @@ import numpy as np
 from hyperpalm_gait.balance import Balance, Measured
 from hyperpalm_gait.gait import GaitParams, TrotGait
 from hyperpalm_robot.description import ROBOT, RobotDescription
-from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths
+from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths, standing_angles
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,27 @@ class GaitController:
         """Ticks steered by a fresh body state (the rest ran open loop)."""
         self.slowed = 0
         """Ticks on which the balance governor slowed the walk."""
+        self._stand_from: np.ndarray | None = None
+        self._stand_s = 0.0
+        self._stand_t = 0.0
+
+    def begin_stand(self, q_from: np.ndarray | None, duration_s: float) -> None:
+        """Start over standing still: from the joints as measured (``q_from``) into the
+        stance over ``duration_s``, so a restarted gait never jumps to where its last run left
+        off. None (no read-back): from the stance itself."""
+        self.gait = TrotGait(self.gait.params, self.robot)
+        self.pose = np.zeros(6)
+        if self.balance is not None:
+            self.balance.reset()
+        self._q = None if q_from is None else np.array(q_from, dtype=float)
+        near = self._q is not None and np.max(np.abs(self._q - standing_angles(self.robot))) < 0.05
+        # Already standing (a gait restarted while the bridge held its last pose): no blend.
+        self._stand_from = self._q.copy() if self._q is not None and not near else None
+        self._stand_s, self._stand_t = max(duration_s, 1e-3), 0.0
+
+    @property
+    def standing_up(self) -> bool:
+        return self._stand_from is not None
 
     @property
     def walking(self) -> bool:
@@ -91,6 +112,8 @@ class GaitController:
         dt = float(np.clip(dt, 0.0, 0.1))
         target = clamp_pose(np.asarray(pose, dtype=float), self.robot)
         velocity = np.nan_to_num(np.asarray(velocity, dtype=float), nan=0.0)
+        if self._stand_from is not None:  # standing up: nothing moves but the blend
+            target, velocity = np.zeros(6), np.zeros(3)
         if self.gait.walking or np.max(np.abs(velocity)) > self.gait.params.start_threshold:
             # On two diagonal feet a steep tilt carries the body's weight off the support line.
             target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
@@ -103,6 +126,12 @@ class GaitController:
         q, ok = body_ik_rolling(feet, self.pose[:3], rpy, self.robot)
         if not ok:
             self.unreachable += 1
+        if self._stand_from is not None:
+            self._stand_t += dt
+            s = min(1.0, self._stand_t / self._stand_s)
+            q = self._stand_from + (3 * s * s - 2 * s * s * s) * (q - self._stand_from)
+            if s >= 1.0:
+                self._stand_from = None
         if self._q is not None:
             # Backstop for what the design does not cover (pose slews stacked on a fast step):
             # the servo-speed margin holds on every tick, so the bridge's rate limit never acts.

@@ -1,7 +1,15 @@
-"""The gait service: latest body command in, 12 joint targets out, at a fixed 100 Hz."""
+"""The gait service: latest body command in, 12 joint targets out, at a fixed 100 Hz.
+
+It walks only while armed. It starts disarmed, and disarms whenever the servo bridge stops
+following it (e-stop, torque off, watchdog sit, a ramp, another commander) or its own loop
+stalls; it arms again on a stop command that arrives once the bridge is following it, so motion
+always needs a fresh operator command after a restart or a reset. At start, and after a stall,
+it stands up from the joints as measured.
+"""
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 import socket
@@ -15,7 +23,16 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
-from hyperpalm_schemas import BodyCommand, HealthStatus, JointTargets, SafetyLayer, keys
+from hyperpalm_schemas import (
+    BodyCommand,
+    HealthStatus,
+    InputSource,
+    JointStates,
+    JointTargets,
+    keys,
+)
+
+log = logging.getLogger("hyperpalm.gait")
 
 
 def default_commander() -> str:
@@ -36,9 +53,6 @@ def params_from(settings: GaitSettings) -> GaitParams:
         yaw_accel_rps2=settings.yaw_accel_rps2,
     )
 
-
-FOLLOWING_LAYERS = (SafetyLayer.NONE, SafetyLayer.CLAMP, SafetyLayer.RATE_LIMIT)
-"""Bridge safety layers under which the servos still track the gait's targets."""
 
 REALTIME_PRIORITY = 20
 """SCHED_FIFO priority asked for where permitted, above the servo bridge (12): the trot loop is
@@ -65,14 +79,28 @@ class GaitService(Service):
             walk_tilt_rad=self.settings.walk_tilt_rad,
             balance=Balance() if self.settings.balance else None,
         )
-        self._commands = bus.latest(keys.BODY_COMMAND)
+        # A slot per sender, so a flood from one cannot starve the commander in force.
+        self._commands = bus.latest_by_source(keys.BODY_COMMAND)
         # Read on the scheduled ticks only: the bridge's 100 Hz states must not wake the loop.
         self._body_states = bus.latest(keys.BODY_STATE, wake=False)
+        self._joint_states = bus.latest(keys.JOINT_STATES, wake=False)
+        self._joints: JointStates | None = None
         self._body: Measured | None = None
+        self._fallen = False
         self._safety = bus.events(keys.SAFETY_STATE, wake=False)
-        self._legs_follow = True
+        self._legs_follow = False
         """Whether the bridge last said it follows this gait (torque on, no e-stop, watchdog,
-        ramp or other commander); True until it says anything."""
+        ramp or other commander)."""
+        self._bridge_ready = False
+        self.armed = False
+        self.disarmed_because = "starting: waiting for the robot to be ready and a stop command"
+        self._start_pending_ns: int | None = None
+        """Since when the gait waits for measured joints to stand up from (None: not waiting)."""
+        self._holder = ""
+        """The sender whose command is in force; others wait until it runs out."""
+        self.lease_refused = 0
+        self.ignored_disarmed = 0
+        """Motion commands ignored while disarmed."""
         self._command: BodyCommand | None = None
         self._expires_ns = 0
         self._last_ns: int | None = None
@@ -87,8 +115,13 @@ class GaitService(Service):
         """Whether a command is newer than the last one from its sender, and not too old."""
         stamp, source = cmd.header.stamp_ns, cmd.header.source
         max_age_ns = self.settings.max_command_age_ms * 1e6
-        if (max_age_ns and now_ns - stamp > max_age_ns) or stamp <= self._last_stamp.get(
-            source, -1
+        # A stamp from the future would outrank every honest command after it: refused, like
+        # the bus does against the wall clock, here against the loop's own clock.
+        ahead = self.bus.max_future_ns and stamp - now_ns > self.bus.max_future_ns
+        if (
+            ahead
+            or (max_age_ns and now_ns - stamp > max_age_ns)
+            or stamp <= self._last_stamp.get(source, -1)
         ):
             self.refused += 1
             return False
@@ -98,37 +131,99 @@ class GaitService(Service):
     def wants_early_tick(self) -> bool:
         """A command from a new camera frame, or a stop, is obeyed at once; modes' 50 Hz
         repeats of the command in force wait for the scheduled tick."""
-        new = self._commands.waiting()
-        if new is None:
-            return False
         held = self._command
-        return held is None or new.stop or new.header.origin_stamp_ns != held.header.origin_stamp_ns
+        return any(
+            held is None or new.stop or new.header.origin_stamp_ns != held.header.origin_stamp_ns
+            for new in self._commands.waiting()
+        )
 
-    def _targets(self, now_ns: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """Velocity, pose and origin stamp to steer by right now."""
-        new = self._commands.take()
-        if new is not None and self._fresh(new, now_ns):
-            # The TTL runs from receipt, so clock skew between machines cannot expire it early.
-            self._command, self._expires_ns = new, now_ns + new.ttl_ms * 1_000_000
+    def _disarm(self, why: str, now_ns: int, restart: bool = False) -> None:
+        """Stop obeying motion until a fresh stop once the bridge follows; ``restart``: also
+        stand up again from the measured joints (the loop was frozen)."""
+        if self.armed or restart:
+            log.warning("gait disarmed: %s", why)
+        self.armed, self.disarmed_because = False, why
+        self._command, self._held_pose = None, np.zeros(6)
+        if restart:
+            self._start_pending_ns, self._joints = now_ns, None
+
+    def _observe_bridge(self, now_ns: int) -> None:
+        for state in self._safety.drain():
+            mine = state.lease_holder == self.commander
+            self._legs_follow = state.following and mine
+            self._bridge_ready = state.ready and mine
+            if state.interrupted or state.lease_holder not in ("", self.commander):
+                why = f"servo bridge {state.layer.value}: {state.reason}"[:200]
+                if self.armed:
+                    self._disarm(why, now_ns)
+                elif not self._bridge_ready:
+                    self.disarmed_because = why
+
+    def _accept(self, now_ns: int) -> BodyCommand | None:
+        """The newest command of the sender in force; another sender's only once that one's
+        command ran out (or there is none)."""
+        latest = self._commands.take_all()
+        in_force = self._command is not None and now_ns <= self._expires_ns
+        mine = latest.pop(self._holder, None)
+        others = sorted(latest.values(), key=lambda m: m.header.stamp_ns, reverse=True)
+        if in_force and others:
+            self.lease_refused += len(others)
+            others = []
+        for new in ([mine] if mine is not None else []) + others:
+            if self._fresh(new, now_ns):
+                self._holder = new.header.source
+                # The TTL runs from receipt, so clock skew between machines cannot expire it
+                # early.
+                self._command, self._expires_ns = new, now_ns + new.ttl_ms * 1_000_000
+                return new
+        return None
+
+    def _targets(self, now_ns: int) -> tuple[np.ndarray, np.ndarray, BodyCommand | None]:
+        """Velocity, pose and the command in force to steer by right now."""
+        new = self._accept(now_ns)
+        if new is not None and not self.armed:
+            if new.stop and self._bridge_ready and not self._fallen:
+                self.armed, self.disarmed_because = True, ""
+                log.info("gait armed by a stop from %s", new.header.source)
+            else:
+                self.ignored_disarmed += not new.stop
+                self._command = None
         cmd = self._command
         if cmd is None:
-            return np.zeros(3), self._held_pose, 0
+            return np.zeros(3), self._held_pose, None
         if now_ns > self._expires_ns:
             self.expired += 1
             self._command = None
             if self.settings.on_expiry == "neutral":
                 self._held_pose = np.zeros(6)
-            return np.zeros(3), self._held_pose, 0
+            return np.zeros(3), self._held_pose, None
         pose = np.array([cmd.x_m, cmd.y_m, cmd.z_m, cmd.roll_rad, cmd.pitch_rad, cmd.yaw_rad])
         self._held_pose = pose
         if cmd.stop:
-            return np.zeros(3), pose, cmd.header.origin_stamp_ns
-        velocity = np.array([cmd.vx_mps, cmd.vy_mps, cmd.yaw_rate_rps])
-        return velocity, pose, cmd.header.origin_stamp_ns
+            return np.zeros(3), pose, cmd
+        return np.array([cmd.vx_mps, cmd.vy_mps, cmd.yaw_rate_rps]), pose, cmd
+
+    def _ready_to_stand(self, now_ns: int) -> bool:
+        """After a (re)start: stand up from the measured joints once they are known, or from
+        the stance if none come (servos with no read-back publish none while torque is off)."""
+        joints = self._joint_states.take()
+        if joints is not None:
+            self._joints = joints
+        if self._start_pending_ns is None:
+            return True
+        waited_ms = (now_ns - self._start_pending_ns) / 1e6
+        if self._joints is None and waited_ms < self.settings.joint_state_wait_ms:
+            return False
+        q = None if self._joints is None else np.array(self._joints.positions_rad)
+        self.controller.begin_stand(q, self.settings.stand_up_s)
+        self._start_pending_ns = None
+        return True
 
     def _measured(self, now_ns: int) -> Measured | None:
         """The newest body state while it is fresh, for the balance feedback."""
         state = self._body_states.take()
+        if state is not None:
+            self._fallen = state.fallen
         if state is not None and not state.fallen:
             velocity = state.velocity_mps if state.velocity_measured else None
             self._body = measured_from(state.euler_deg, velocity, state.header.stamp_ns)
@@ -142,32 +237,36 @@ class GaitService(Service):
 
     def tick(self, now_ns: int) -> None:
         period = 1.0 / float(self.rate_hz or 100.0)
+        if self._last_ns is None:
+            self._start_pending_ns = now_ns
+        elif now_ns - self._last_ns > self.settings.stall_ms * 1e6:
+            late_ms = (now_ns - self._last_ns) / 1e6
+            self._disarm(f"the loop stalled for {late_ms:.0f} ms", now_ns, restart=True)
         dt = period if self._last_ns is None else (now_ns - self._last_ns) / 1e9
         self._last_ns = now_ns
         # A stalled loop must not make the feet jump: never integrate more than 3 periods.
         dt = float(np.clip(dt, 0.0, 3 * period))
-        velocity, pose, origin = self._targets(now_ns)
-        for state in self._safety.drain():
-            self._legs_follow = (
-                state.torque_enabled
-                and not state.estopped
-                and state.layer in FOLLOWING_LAYERS
-                and state.lease_holder == self.commander
-            )
-        q = self.controller.step(dt, velocity, pose, self._measured(now_ns), self._legs_follow)
+        self._observe_bridge(now_ns)  # before the commands: a stop may arm only a ready gait
+        measured = self._measured(now_ns)
+        velocity, pose, cmd = self._targets(now_ns)
+        if not self._ready_to_stand(now_ns):
+            return
+        q = self.controller.step(dt, velocity, pose, measured, self._legs_follow)
         self.bus.publish(
             keys.JOINT_TARGETS,
             JointTargets(
-                header=self.header(origin),
+                header=self.header(cmd.header.origin_stamp_ns if cmd else 0),
                 positions_rad=[float(v) for v in q],
                 commander=self.commander,
+                input_source=cmd.input_source if cmd is not None else InputSource.NONE,
             ),
         )
 
     def health(self) -> tuple[HealthStatus, str]:
         c = self.controller
+        arm = "armed" if self.armed else f"disarmed ({self.disarmed_because})"
         detail = (
-            f"walking={c.walking} unreachable_ticks={c.unreachable} expired={self.expired}"
+            f"{arm}; walking={c.walking} unreachable_ticks={c.unreachable} expired={self.expired}"
             f" speed_limited_ticks={c.speed_limited} lowered_ticks={c.lowered}"
             f" balanced_ticks={c.balanced} slowed_ticks={c.slowed}"
         )

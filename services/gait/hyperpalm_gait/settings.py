@@ -61,6 +61,21 @@ class GaitSettings(HyperpalmSettings):
         description="ignore body commands stamped longer ago than this (0: off); needs the "
         "operator PC and robot clocks synced within it (NTP)",
     )
+    stall_ms: float = Field(
+        default=250.0,
+        gt=0.0,
+        description="a tick this late means the loop was frozen: disarm and stand up again from "
+        "the measured joints",
+    )
+    stand_up_s: float = Field(
+        default=1.5, gt=0.0, le=10.0, description="blend from the measured joints to the stance"
+    )
+    joint_state_wait_ms: float = Field(
+        default=500.0,
+        ge=0.0,
+        description="at start, wait this long for the measured joints before standing up from "
+        "the stance itself (servos with no read-back)",
+    )
     on_expiry: Literal["neutral", "hold"] = Field(
         default="neutral",
         description="body pose once the command's TTL passes: back to neutral, or hold it",

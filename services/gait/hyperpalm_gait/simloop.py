@@ -14,7 +14,15 @@ import numpy as np
 from hyperpalm_gait.service import GaitService
 from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_schemas import BodyCommand, BodyState, Header, keys
+from hyperpalm_schemas import (
+    BodyCommand,
+    BodyState,
+    Header,
+    JointStates,
+    SafetyLayer,
+    SafetyState,
+    keys,
+)
 
 
 @dataclass
@@ -50,11 +58,46 @@ class SimLoop:
         self._seq = 0
         self.trace = Trace()
         self._states: deque[BodyState] = deque(maxlen=state_delay_ticks + 1)
+        self._start_up()
 
-    def command(self, ttl_ms: int = 500, **fields: Any) -> None:
+    def _start_up(self) -> None:
+        """What the servo bridge and the operator do before the first command: the bridge says
+        it follows this gait, the joints are measured, and a stop arms the gait."""
+        self.bus.publish(
+            keys.SAFETY_STATE,
+            SafetyState(
+                header=Header(source="sim", seq=0, stamp_ns=self.now_ns),
+                estopped=False,
+                torque_enabled=True,
+                layer=SafetyLayer.NONE,
+                lease_holder=self.service.commander,
+            ),
+        )
+        self.publish_joint_states()
+        start_ns = self.now_ns - round(self.period_s * 1e9)
+        self.command(stop=True, stamp_ns=start_ns)
+        self.service.tick(start_ns)
+        self._targets.take()
+        self.bus.sent.clear()
+
+    def publish_joint_states(self) -> None:
+        self._seq += 1
+        self.bus.publish(
+            keys.JOINT_STATES,
+            JointStates(
+                header=Header(source="sim", seq=self._seq, stamp_ns=self.now_ns),
+                positions_rad=[float(v) for v in self.sim.joint_positions()],
+                velocities_rps=[float(v) for v in self.sim.joint_velocities()],
+                efforts_nm=[0.0] * 12,
+                torque_enabled=True,
+            ),
+        )
+
+    def command(self, ttl_ms: int = 500, stamp_ns: int | None = None, **fields: Any) -> None:
         """Publish a body command, as the modes service would."""
         self._seq += 1
-        header = Header(source="test", seq=self._seq, stamp_ns=self.now_ns)
+        stamp = self.now_ns if stamp_ns is None else stamp_ns
+        header = Header(source="test", seq=self._seq, stamp_ns=stamp)
         self.bus.publish(keys.BODY_COMMAND, BodyCommand(header=header, ttl_ms=ttl_ms, **fields))
 
     def publish_body_state(self) -> None:

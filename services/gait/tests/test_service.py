@@ -12,22 +12,74 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_robot.description import ROBOT
 from hyperpalm_robot.kinematics import standing_angles
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_schemas import BodyCommand, Header, HealthStatus, JointTargets, keys
+from hyperpalm_schemas import (
+    BodyCommand,
+    Header,
+    HealthStatus,
+    InputSource,
+    JointStates,
+    JointTargets,
+    SafetyLayer,
+    SafetyState,
+    keys,
+)
 
 TICK_NS = 10_000_000
 T0 = 5_000_000_000
 
 
 class Rig:
-    def __init__(self, **settings: object) -> None:
+    """The gait on a MemoryBus; ``ready``: the bridge reports it follows this gait, the joints
+    are measured at the stance and a stop has armed it, as after a normal start-up."""
+
+    def __init__(self, ready: bool = True, **settings: object) -> None:
         self.bus = MemoryBus()
         self.service = GaitService(self.bus, GaitSettings(**settings))
         self.now = T0
         self.seq = 0
+        self.joints(standing_angles())
+        if ready:  # one tick of start-up, whose output the tests do not look at
+            self.bridge(SafetyLayer.NONE)
+            self.command(stamp_ns=self.now - TICK_NS, stop=True, ttl_ms=1)
+            self.service.tick(self.now - TICK_NS)
+            assert self.service.armed
+            self.bus.sent.clear()
 
-    def command(self, ttl_ms: int = 200, origin: int = 123, **fields: Any) -> None:
+    def joints(self, q: np.ndarray) -> None:
+        header = Header(source="servo_bridge", seq=1, stamp_ns=self.now)
+        self.bus.publish(
+            keys.JOINT_STATES,
+            JointStates(
+                header=header,
+                positions_rad=list(q),
+                velocities_rps=[0.0] * 12,
+                efforts_nm=[0.0] * 12,
+                torque_enabled=True,
+            ),
+        )
+
+    def bridge(self, layer: SafetyLayer, torque: bool = True, holder: str | None = None) -> None:
+        header = Header(source="servo_bridge", seq=1, stamp_ns=self.now)
+        state = SafetyState(
+            header=header,
+            estopped=layer is SafetyLayer.ESTOP,
+            torque_enabled=torque and layer is not SafetyLayer.ESTOP,
+            layer=layer,
+            lease_holder=self.service.commander if holder is None else holder,
+        )
+        self.bus.publish(keys.SAFETY_STATE, state)
+
+    def command(
+        self,
+        ttl_ms: int = 200,
+        origin: int = 123,
+        source: str = "modes",
+        stamp_ns: int | None = None,
+        **fields: Any,
+    ) -> None:
         self.seq += 1
-        header = Header(source="modes", seq=self.seq, stamp_ns=self.now, origin_stamp_ns=origin)
+        stamp = self.now if stamp_ns is None else stamp_ns
+        header = Header(source=source, seq=self.seq, stamp_ns=stamp, origin_stamp_ns=origin)
         self.bus.publish(keys.BODY_COMMAND, BodyCommand(header=header, ttl_ms=ttl_ms, **fields))
 
     def tick(self, n: int = 1, **command: Any) -> JointTargets:
@@ -143,7 +195,6 @@ def test_replayed_out_of_order_and_stale_commands_are_ignored() -> None:
     assert not rig.service.controller.walking
 
     stale = Rig(max_command_age_ms=500.0)
-    stale.now += 2_000_000_000
     header = Header(source="modes", seq=1, stamp_ns=stale.now - 1_000_000_000)
     stale.bus.publish(keys.BODY_COMMAND, BodyCommand(header=header, ttl_ms=200, vx_mps=0.2))
     stale.tick(50)
@@ -233,8 +284,6 @@ def test_a_wrong_signed_body_state_trips_the_balance_and_the_gait_runs_open_loop
 
 
 def test_a_body_the_legs_are_not_moving_never_trips_the_balance() -> None:
-    from hyperpalm_schemas import SafetyLayer, SafetyState
-
     rig = Rig(commander="gait-test")
     rig.bus.publish(
         keys.SAFETY_STATE,
@@ -252,3 +301,117 @@ def test_a_body_the_legs_are_not_moving_never_trips_the_balance() -> None:
     assert rig.service.controller.balance is not None
     assert not rig.service.controller.balance.tripped
     assert rig.service.health()[0] == HealthStatus.OK
+
+
+def test_a_motion_command_alone_never_walks_a_gait_that_was_not_armed_by_a_stop() -> None:
+    rig = Rig(ready=False)
+    rig.tick(50, vx_mps=0.2)
+    assert not rig.service.controller.walking and not rig.service.armed
+    rig.bridge(SafetyLayer.NONE)  # the bridge follows, but no stop came since
+    rig.tick(50, vx_mps=0.2)
+    assert not rig.service.controller.walking and rig.service.ignored_disarmed == 100
+    rig.tick(stop=True)
+    assert rig.service.armed
+    rig.tick(50, vx_mps=0.2)
+    assert rig.service.controller.walking
+
+
+def test_after_an_estop_and_its_reset_the_gait_needs_a_fresh_stop_before_walking() -> None:
+    rig = Rig()
+    rig.tick(100, vx_mps=0.2)
+    assert rig.service.controller.walking
+    rig.bridge(SafetyLayer.ESTOP)
+    rig.tick(200, vx_mps=0.2)  # the operator's hand is still open: commands keep coming
+    assert not rig.service.armed and not rig.service.controller.walking
+    np.testing.assert_allclose(rig.tick().positions_rad, standing_angles(), atol=0.02)
+    rig.bridge(SafetyLayer.TORQUE_OFF, torque=False)  # reset
+    rig.tick(10, vx_mps=0.2)
+    rig.bridge(SafetyLayer.STARTUP_RAMP)
+    rig.tick(10, vx_mps=0.2)
+    rig.bridge(SafetyLayer.NONE)  # ready again
+    rig.tick(100, vx_mps=0.2)
+    assert not rig.service.controller.walking, "a reset alone never restarts the walk"
+    rig.tick(stop=True)
+    rig.tick(50, vx_mps=0.2)
+    assert rig.service.controller.walking
+
+
+def test_a_watchdog_hold_does_not_disarm_but_a_sit_or_another_commander_does() -> None:
+    rig = Rig()
+    rig.tick(20, vx_mps=0.2)
+    rig.bridge(SafetyLayer.WATCHDOG_HOLD)
+    rig.tick(5, vx_mps=0.2)
+    assert rig.service.armed
+    rig.bridge(SafetyLayer.NONE, holder="gait-other")
+    rig.tick()
+    assert not rig.service.armed
+    rig = Rig()
+    rig.bridge(SafetyLayer.WATCHDOG_SIT)
+    rig.tick()
+    assert not rig.service.armed and "watchdog_sit" in rig.service.health()[1]
+
+
+def test_a_started_gait_stands_up_from_the_measured_joints_not_the_stance() -> None:
+    sitting = standing_angles() + np.tile([0.0, 0.5, -0.9], 4)
+    rig = Rig(ready=False, stand_up_s=1.0)
+    rig.joints(sitting)
+    first = np.array(rig.tick().positions_rad)
+    np.testing.assert_allclose(first, sitting, atol=0.01)
+    seen = [np.array(rig.tick().positions_rad) for _ in range(120)]
+    np.testing.assert_allclose(seen[-1], standing_angles(), atol=1e-6)
+    assert np.abs(np.diff(np.array([first, *seen]), axis=0)).max() < 0.04
+
+
+def test_with_no_measured_joints_the_gait_waits_then_stands_from_the_stance() -> None:
+    bus = MemoryBus()
+    service = GaitService(bus, GaitSettings(joint_state_wait_ms=200.0))
+    for i in range(30):
+        service.tick(T0 + i * TICK_NS)
+    out = bus.messages(keys.JOINT_TARGETS)
+    assert 8 <= len(out) <= 11  # nothing for the first 200 ms
+    np.testing.assert_allclose(out[0].positions_rad, standing_angles(), atol=1e-9)
+
+
+def test_a_frozen_loop_disarms_and_stands_up_again_from_the_measured_joints() -> None:
+    rig = Rig()
+    rig.tick(100, vx_mps=0.3, ttl_ms=2000)
+    assert rig.service.controller.walking
+    rig.now += 2_200_000_000  # SIGSTOP for 2.2 s, then SIGCONT
+    slumped = standing_angles() + np.tile([0.0, 0.3, -0.5], 4)
+    rig.joints(slumped)
+    after = np.array(rig.tick(vx_mps=0.3, ttl_ms=2000).positions_rad)
+    assert not rig.service.armed and "stalled" in rig.service.disarmed_because
+    np.testing.assert_allclose(after, slumped, atol=0.01)
+    rig.tick(300, vx_mps=0.3, ttl_ms=2000)
+    assert not rig.service.controller.walking, "it never resumes walking on its own"
+
+
+def test_a_second_sender_cannot_take_over_while_the_command_in_force_lasts() -> None:
+    rig = Rig()
+    for _ in range(200):
+        rig.command(vx_mps=0.2)
+        for _ in range(50):
+            rig.command(source="intruder", vx_mps=-0.3, yaw_rate_rps=1.0)
+        rig.tick()
+    assert rig.service.controller.gait.velocity[0] > 0.15
+    assert abs(rig.service.controller.gait.velocity[2]) < 1e-9
+    assert rig.service.lease_refused >= 190  # one refusal per tick: a slot per sender
+
+
+def test_a_command_stamped_in_the_future_is_refused_and_cannot_lock_out_the_operator() -> None:
+    rig = Rig()
+    rig.tick(20, vx_mps=0.0, stop=True)
+    rig.command(stamp_ns=rig.now + 3_600_000_000_000, vx_mps=0.3)  # an hour ahead
+    rig.tick()
+    rig.tick(100, stop=True)
+    assert not rig.service.controller.walking
+    assert rig.service.refused == 1
+    rig.tick(50, vx_mps=0.2)
+    assert rig.service.controller.walking, "the operator's commands still count"
+
+
+def test_targets_say_which_camera_source_the_command_came_from() -> None:
+    rig = Rig()
+    assert rig.tick().input_source is InputSource.NONE
+    out = rig.tick(vx_mps=0.1, input_source=InputSource.SYNTHETIC)
+    assert out.input_source is InputSource.SYNTHETIC
