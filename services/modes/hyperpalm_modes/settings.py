@@ -30,6 +30,24 @@ class ModesSettings(HyperpalmSettings):
     pair_wait_s: float = Field(default=0.06, ge=0.0, description="wait for the frame's pose")
     confirm_frames: int = Field(default=2, ge=1, description="frames to confirm One/Two/Three/Open")
 
+    # --- the interlock: when an Open may engage, and when driving must stop ------------------
+    min_input_hz: float = Field(
+        default=15.0, ge=0.0, le=120.0, description="landmark frames per second to drive"
+    )
+    max_latency_ms: float = Field(
+        default=150.0, gt=0.0, le=2000.0, description="camera capture to command, to drive"
+    )
+    unsafe_grace_s: float = Field(
+        default=0.3, ge=0.0, le=5.0, description="slow or late input stops driving after this"
+    )
+    max_clock_offset_ms: float = Field(
+        default=100.0, gt=0.0, description="operator PC and robot clocks further apart: no driving"
+    )
+    clock_period_s: float = Field(default=2.0, gt=0.0, description="clock offset measurement")
+    robot_timeout_s: float = Field(
+        default=2.0, gt=0.0, description="no safety state from the robot for this long: unready"
+    )
+
     # --- stop timeouts while active, and disarm while armed ---------------------------------
     hand_lost_timeout_s: float = Field(default=0.25, gt=0.0, description="no hand / no input")
     gesture_none_timeout_s: float = Field(default=0.4, gt=0.0, description="None or not Open")

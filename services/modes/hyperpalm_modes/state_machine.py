@@ -44,10 +44,18 @@ class Trigger(StrEnum):
     GESTURE_NONE = "gesture_none"
     LOW_QUALITY = "low_quality"
     STALE = "stale"
+    UNSAFE = "unsafe"
+    """The robot is not ready, or the input path or the clocks make control unsafe."""
     DISARM = "disarm"
 
 
-DROPOUTS = (Trigger.HAND_LOST, Trigger.GESTURE_NONE, Trigger.LOW_QUALITY, Trigger.STALE)
+DROPOUTS = (
+    Trigger.HAND_LOST,
+    Trigger.GESTURE_NONE,
+    Trigger.LOW_QUALITY,
+    Trigger.STALE,
+    Trigger.UNSAFE,
+)
 SELECT = {Trigger.ONE: ControlMode.LINEAR, Trigger.TWO: ControlMode.ANGULAR}
 SELECT[Trigger.THREE] = ControlMode.BOTH
 
@@ -71,8 +79,9 @@ class Transition:
         return self.before != self.after
 
 
-def step(state: State, trigger: Trigger, can_engage: bool = True) -> Transition:
-    """The transition table. ``can_engage``: the Open frame has a fresh, good pose to latch."""
+def step(state: State, trigger: Trigger, can_engage: bool = True, why: str = "") -> Transition:
+    """The transition table. ``can_engage``: the Open frame has a fresh, good pose to latch;
+    ``why``: the interlock's reason when it refuses an Open or stops driving."""
 
     def to(after: State, action: Action, reason: str) -> Transition:
         return Transition(state, after, trigger, action, reason)
@@ -92,6 +101,8 @@ def step(state: State, trigger: Trigger, can_engage: bool = True) -> Transition:
             return to(state, Action.NONE, "driving")
         if not can_engage:
             return to(state, Action.NONE, "Open ignored: no usable hand pose to latch")
+        if why:
+            return to(state, Action.NONE, f"Open ignored: {why}")
         return to(active(state.mode), Action.ENGAGE, f"Open: {state.mode} engaged")
     if trigger is Trigger.CLOSE:
         if phase is ModePhase.ACTIVE:
@@ -99,7 +110,8 @@ def step(state: State, trigger: Trigger, can_engage: bool = True) -> Transition:
         return to(state, Action.NONE, "Close: already stopped")
     if trigger in DROPOUTS:
         if phase is ModePhase.ACTIVE:
-            return to(armed(state.mode), Action.STOP, f"{trigger} too long: stopped")
+            detail = f"stopped: {why}" if why else f"{trigger} too long: stopped"
+            return to(armed(state.mode), Action.STOP, detail)
         return to(state, Action.NONE, f"{trigger} while not active")
     # DISARM: armed with no hand for a long time; a stray Open later must not engage.
     if phase is ModePhase.ARMED:

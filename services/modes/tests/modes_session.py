@@ -26,6 +26,8 @@ from hyperpalm_schemas import (
     Message,
     ModePhase,
     ModeState,
+    SafetyLayer,
+    SafetyState,
     decode,
     encode,
     keys,
@@ -114,8 +116,21 @@ def build_session() -> list[Recorded]:
         )
         out.append(Recorded(keys.GESTURE.key("hp1"), g.header.stamp_ns, encode(g)))
         out.append(Recorded(keys.HAND_POSE.key("hp1"), p.header.stamp_ns, encode(p)))
+        if seq % 15 == 0:  # the servo bridge's heartbeat: the robot is ready throughout
+            out.append(_robot_ready(seq // 15, cap + 1_000_000))
         seq += 1
-    return out
+    return sorted(out, key=lambda m: m.log_time_ns)
+
+
+def _robot_ready(seq: int, stamp_ns: int) -> Recorded:
+    state = SafetyState(
+        header=Header(source="servo_bridge", seq=seq, stamp_ns=stamp_ns),
+        estopped=False,
+        torque_enabled=True,
+        layer=SafetyLayer.NONE,
+        lease_holder="gait",
+    )
+    return Recorded(keys.SAFETY_STATE.key("hp1"), stamp_ns, encode(state))
 
 
 def write_fixture(path: Path = FIXTURE) -> None:
@@ -148,7 +163,7 @@ def replay_memory(settings: ModesSettings | None = None, tick_ns: int = 20_000_0
     """The committed recording through a ModesService on a MemoryBus, ticked at 50 Hz."""
     messages = list(read_recording(FIXTURE))
     bus = MemoryBus("hp1")
-    svc = ModesService(bus, settings or ModesSettings())
+    svc = ModesService(bus, settings or ModesSettings(), probe_clock=False)
     seen = 0
     out: list[tuple[int, BodyCommand]] = []
     i, now = 0, T0

@@ -17,6 +17,8 @@ from hyperpalm_schemas import (
     Header,
     ModePhase,
     ModeState,
+    SafetyLayer,
+    SafetyState,
     keys,
 )
 
@@ -75,15 +77,37 @@ class Rig:
     now: int = T0
     seq: int = 0
     seen: int = 0
+    robot: SafetyLayer | None = SafetyLayer.NONE
+    """What the servo bridge reports every 0.5 s, as on the robot (None: it is silent)."""
+    _next_robot: int = 0
 
     @classmethod
     def make(cls, **overrides: Any) -> Rig:
         s = ModesSettings(**overrides)
         bus = MemoryBus("hp1")
-        rig = cls(s, bus, ModesService(bus, s))
+        rig = cls(s, bus, ModesService(bus, s, probe_clock=False))
         rig.tick()
         rig.take()
         return rig
+
+    def report(self, layer: SafetyLayer | None) -> None:
+        """The bridge reports ``layer`` from now on (at once, then every 0.5 s)."""
+        self.robot, self._next_robot = layer, self.now
+
+    def _bridge(self) -> None:
+        if self.robot is None or self.now < self._next_robot:
+            return
+        self._next_robot = self.now + 500_000_000
+        self.bus.publish(
+            keys.SAFETY_STATE,
+            SafetyState(
+                header=Header(source="servo_bridge", seq=1, stamp_ns=self.now),
+                estopped=self.robot is SafetyLayer.ESTOP,
+                torque_enabled=self.robot not in (SafetyLayer.ESTOP, SafetyLayer.TORQUE_OFF),
+                layer=self.robot,
+                lease_holder="gait",
+            ),
+        )
 
     def send(
         self,
@@ -108,6 +132,7 @@ class Rig:
 
     def tick(self, n: int = 1, dt_ns: int = TICK_NS) -> None:
         for _ in range(n):
+            self._bridge()
             self.svc.tick(self.now)
             self.now += dt_ns
 

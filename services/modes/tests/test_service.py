@@ -216,6 +216,8 @@ def test_inactive_output_is_a_periodic_stop_hold() -> None:
 
 def test_mode_state_on_change_periodically_and_by_query() -> None:
     rig = Rig.make(state_period_s=0.5)
+    rig.hold(L.NONE, 10)  # the interlock measures the input and sees the hand down: unblocked
+    assert rig.states()[-1].blocked == ""
     n0 = len(rig.states())
     rig.hold(L.TWO, 2)
     assert len(rig.states()) == n0 + 1
@@ -250,5 +252,5 @@ def test_armed_without_a_hand_disarms() -> None:
 def test_health_reports_missing_input() -> None:
     rig = Rig.make()
     assert rig.svc.health()[0] is HealthStatus.DEGRADED
-    rig.step(L.NONE)
+    rig.hold(L.NONE, 10)
     assert rig.svc.health()[0] is HealthStatus.OK

@@ -20,7 +20,7 @@ from hyperpalm_schemas import ControlMode, GestureLabel
 LIN, ANG, BOTH = ControlMode.LINEAR, ControlMode.ANGULAR, ControlMode.BOTH
 T = Trigger
 N, E, S = Action.NONE, Action.ENGAGE, Action.STOP
-DROP = (T.HAND_LOST, T.GESTURE_NONE, T.LOW_QUALITY, T.STALE)
+DROP = (T.HAND_LOST, T.GESTURE_NONE, T.LOW_QUALITY, T.STALE, T.UNSAFE)
 
 # (state, trigger, state after, action) for every state and trigger: written out, not derived.
 TABLE: list[tuple[State, Trigger, State, Action]] = [
