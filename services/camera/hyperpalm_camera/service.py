@@ -1,8 +1,9 @@
 """The camera service: publishes colour, aligned depth and camera info from one driver.
 
 Subscribes to nothing. Publishes ``keys.COLOR`` (bgr8), ``keys.DEPTH`` (``frame_seq`` = the
-colour frame's header seq) when the source has depth, and ``keys.CAMERA_INFO`` at start and
-every ``info_period_s``. Every header is stamped with the capture time.
+colour frame's header seq) when the source has depth, and ``keys.CAMERA_INFO`` (with the
+driver's ``input_source``: live or synthetic) at start and every ``info_period_s``. Every
+header is stamped with the capture time.
 """
 
 from __future__ import annotations
@@ -101,6 +102,7 @@ class CameraService(Service):
                 header=self.header(), camera=self.settings.name, driver=self.driver.name,
                 width=i.width, height=i.height, fx=i.fx, fy=i.fy, cx=i.cx, cy=i.cy,
                 has_depth=i.has_depth, depth_scale_m=i.depth_scale_m, fps=self.settings.fps,
+                input_source=self.driver.input_source,
             ),
         )  # fmt: skip
 

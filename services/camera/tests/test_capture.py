@@ -7,6 +7,7 @@ import pytest
 
 from hyperpalm_camera.capture import FrameSource, next_deadline
 from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
+from hyperpalm_schemas.control import InputSource
 
 
 def test_schedule_stays_on_the_grid_despite_late_grabs() -> None:
@@ -25,6 +26,7 @@ def test_schedule_restarts_after_a_stall_instead_of_bursting() -> None:
 class Counting:
     name = "counting"
     paced = True
+    input_source = InputSource.SYNTHETIC
 
     def __init__(self) -> None:
         self.n = 0
@@ -37,6 +39,9 @@ class Counting:
         if self.n == 2:
             raise RuntimeError("a driver bug")
         return Capture(np.zeros((4, 4, 3), np.uint8), None, self.n)
+
+    def close(self) -> None:
+        pass
 
 
 def test_unthreaded_poll_grabs_and_survives_a_failing_grab() -> None:

@@ -11,11 +11,13 @@ from hyperpalm_camera.robot_camera import RobotCameraService
 from hyperpalm_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import keys
+from hyperpalm_schemas.control import InputSource
 
 
 class Camera:
     name = "fake"
     paced = False
+    input_source = InputSource.LIVE
 
     def __init__(self, stamps: list[int]) -> None:
         self.stamps = stamps
@@ -29,6 +31,9 @@ class Camera:
         image = np.zeros((240, 320, 3), np.uint8)
         cv2.circle(image, (160, 120), 50, (0, 0, 255), -1)
         return Capture(image, None, self.stamps.pop(0))
+
+    def close(self) -> None:
+        pass
 
 
 def test_publishes_decodable_jpeg_at_the_configured_rate() -> None:

@@ -12,6 +12,7 @@ from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import HealthStatus, keys
+from hyperpalm_schemas.control import InputSource
 
 SEC = 1_000_000_000
 
@@ -21,6 +22,7 @@ class ScriptedDriver:
 
     name = "scripted"
     paced = True
+    input_source = InputSource.LIVE
 
     def __init__(self, captures: list[Capture | None], intr: Intrinsics) -> None:
         self.captures, self.intr = captures, intr
@@ -102,6 +104,7 @@ def test_auto_falls_back_to_the_demo_source(monkeypatch: pytest.MonkeyPatch) -> 
     def missing(name: str):  # type: ignore[no-untyped-def]
         class Missing:
             paced = False
+            input_source = InputSource.LIVE
 
             def __init__(self, _s: CameraSettings) -> None:
                 self.name = name

@@ -14,6 +14,7 @@ from typing import Protocol
 
 from hyperpalm_camera.frames import Capture, Intrinsics
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera")
 AUTO_ORDER = ("realsense", "webcam", "demo")
@@ -24,10 +25,16 @@ class DriverUnavailable(RuntimeError):
 
 
 class CameraDriver(Protocol):
-    """A frame source. ``paced`` sources return at once and the caller sets the rate."""
+    """A frame source. ``paced`` sources return at once and the caller sets the rate.
+
+    ``input_source`` is the one statement of whether the frames show a real hand (``LIVE``)
+    or are made up or recorded (``SYNTHETIC``); the service puts it in every CameraInfo, and
+    real servos refuse commands derived from synthetic frames.
+    """
 
     name: str
     paced: bool
+    input_source: InputSource
 
     def open(self) -> Intrinsics:
         """Start streaming; raise DriverUnavailable if there is nothing to stream from."""

@@ -13,6 +13,7 @@ from hyperpalm_camera.demo_script import DemoScript, Sample, load_script
 from hyperpalm_camera.drivers.base import register
 from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.control import InputSource
 
 DEMO_HFOV_DEG = 69.4  # a D435 colour camera, so the demo looks like the paper's setup
 
@@ -22,6 +23,7 @@ class DemoDriver:
 
     name = "demo"
     paced = True
+    input_source = InputSource.SYNTHETIC
 
     def __init__(self, settings: CameraSettings) -> None:
         self.settings = settings

@@ -27,6 +27,7 @@ from hyperpalm_camera.frames import (
     intrinsics_from_fov,
 )
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.control import InputSource
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}
 DEPTH_SUFFIX = "_depth.png"
@@ -64,6 +65,7 @@ class PlaybackDriver:
 
     name = "playback"
     paced = True
+    input_source = InputSource.SYNTHETIC
 
     def __init__(self, settings: CameraSettings) -> None:
         self.settings = settings

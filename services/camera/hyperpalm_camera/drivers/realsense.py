@@ -17,6 +17,7 @@ import numpy as np
 from hyperpalm_camera.drivers.base import DriverUnavailable, register
 from hyperpalm_camera.frames import Capture, Intrinsics
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera.realsense")
 
@@ -35,6 +36,7 @@ class RealSenseDriver:
 
     name = "realsense"
     paced = False
+    input_source = InputSource.LIVE
 
     def __init__(
         self,

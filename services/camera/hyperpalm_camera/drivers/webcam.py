@@ -12,6 +12,7 @@ from typing import Any
 from hyperpalm_camera.drivers.base import DriverUnavailable, register
 from hyperpalm_camera.frames import Capture, Intrinsics, fit_color, intrinsics_from_fov
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera.webcam")
 
@@ -27,6 +28,7 @@ class WebcamDriver:
 
     name = "webcam"
     paced = False
+    input_source = InputSource.LIVE
 
     def __init__(
         self,
