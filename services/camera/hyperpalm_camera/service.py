@@ -45,8 +45,9 @@ class CameraService(Service):
     ) -> None:
         super().__init__(bus)
         self.settings = settings
+        self.fallback = ""  # why auto runs on the demo source; health stays degraded while so
         if driver is None:
-            driver, intrinsics = create_driver(settings)
+            driver, intrinsics, self.fallback = create_driver(settings)
         self.driver = driver
         self.intrinsics = intrinsics if intrinsics is not None else driver.open()
         self.source = FrameSource(driver, settings.fps, threaded, on_frame=bus.wake.set)
@@ -109,12 +110,19 @@ class CameraService(Service):
     def health(self) -> tuple[HealthStatus, str]:
         src = self.source
         detail = f"{self.driver.name}: {src.captured} frames, {src.overwritten} dropped"
+        status = HealthStatus.OK
         if self._last_frame_s is None:
-            return HealthStatus.DEGRADED, detail + " (no frame yet)"
-        silent_s = time.monotonic() - self._last_frame_s
-        if silent_s > STALE_S:
-            return HealthStatus.DEGRADED, detail + f" (no frame for {silent_s:.1f} s)"
-        return HealthStatus.OK, detail
+            status, detail = HealthStatus.DEGRADED, detail + " (no frame yet)"
+        elif (silent_s := time.monotonic() - self._last_frame_s) > STALE_S:
+            status, detail = HealthStatus.DEGRADED, detail + f" (no frame for {silent_s:.1f} s)"
+        if self.fallback:
+            # Only auto's stand-in for a missing camera degrades; driver=demo chosen on purpose
+            # is healthy. The failed attempts go last: the detail is cut at 500 characters.
+            return (
+                HealthStatus.DEGRADED,
+                f"demo source: auto found no camera; {detail}; {self.fallback}",
+            )
+        return status, detail
 
     def close(self) -> None:
         self.source.close()

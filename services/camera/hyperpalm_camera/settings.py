@@ -20,7 +20,13 @@ class CameraSettings(HyperpalmSettings):
     toml_section: ClassVar[str] = "camera"
 
     driver: DriverName = Field(
-        default="auto", description="auto = realsense, else webcam, else the demo source"
+        default="auto",
+        description="auto = realsense, else webcam, else (see auto_fallback_demo) the demo source",
+    )
+    auto_fallback_demo: bool = Field(
+        default=True,
+        description="auto with no camera: run the scripted demo hand (a WARNING, health "
+        "degraded, frames marked synthetic) instead of failing to start; false = fail",
     )
     name: str = Field(
         default="hand", min_length=1, max_length=64, description="camera id in messages"

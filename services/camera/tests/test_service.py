@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import logging
+from typing import ClassVar
+
 import numpy as np
 import pytest
 
 from hyperpalm_camera.drivers import base
 from hyperpalm_camera.drivers.base import DriverUnavailable, create_driver
+from hyperpalm_camera.drivers.webcam import WebcamDriver
 from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
 from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
@@ -98,30 +102,112 @@ def test_demo_driver_end_to_end_on_memory_bus() -> None:
     assert bus.messages(keys.CAMERA_INFO)[0].driver == "demo"
 
 
-def test_auto_falls_back_to_the_demo_source(monkeypatch: pytest.MonkeyPatch) -> None:
-    tried: list[str] = []
+class Missing:
+    """A camera driver whose device is not there."""
 
-    def missing(name: str):  # type: ignore[no-untyped-def]
-        class Missing:
-            paced = False
-            input_source = InputSource.LIVE
+    paced = False
+    input_source = InputSource.LIVE
+    tried: ClassVar[list[str]] = []
 
-            def __init__(self, _s: CameraSettings) -> None:
-                self.name = name
+    def __init__(self, name: str) -> None:
+        self.name = name
 
-            def open(self) -> Intrinsics:
-                tried.append(name)
-                raise DriverUnavailable("not here")
+    def open(self) -> Intrinsics:
+        Missing.tried.append(self.name)
+        raise DriverUnavailable(f"no {self.name} here")
 
-            def close(self) -> None:
-                pass
+    def grab(self) -> Capture | None:
+        return None
 
-        return Missing
+    def close(self) -> None:
+        pass
 
+
+def missing(name: str) -> base.Factory:
+    return lambda _s: Missing(name)
+
+
+@pytest.fixture
+def no_cameras(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Neither a RealSense nor a webcam opens; returns the names ``auto`` tried, in order."""
+    Missing.tried = []
     for name in ("realsense", "webcam"):
         monkeypatch.setitem(base._REGISTRY, name, missing(name))
-    driver, intr = create_driver(CameraSettings(driver="auto"))
-    assert tried == ["realsense", "webcam"] and driver.name == "demo" and intr.has_depth
+    return Missing.tried
+
+
+def test_auto_falls_back_to_the_demo_source(no_cameras: list[str]) -> None:
+    driver, intr, fallback = create_driver(CameraSettings(driver="auto"))
+    assert no_cameras == ["realsense", "webcam"] and driver.name == "demo" and intr.has_depth
+    assert fallback == "realsense: no realsense here; webcam: no webcam here"
+
+
+def test_auto_on_the_demo_source_warns_and_stays_degraded(
+    no_cameras: list[str], caplog: pytest.LogCaptureFixture
+) -> None:
+    bus = MemoryBus()
+    with caplog.at_level(logging.INFO, logger="hyperpalm.camera"):
+        svc = CameraService(bus, CameraSettings(driver="auto"), threaded=False)
+    (warning,) = [r for r in caplog.records if r.levelno >= logging.WARNING]
+    text = warning.getMessage()
+    assert warning.levelno == logging.WARNING and "SCRIPTED DEMO HAND IS DRIVING" in text
+    assert "realsense: no realsense here; webcam: no webcam here" in text  # what failed
+    assert "HYPERPALM_CAMERA_DRIVER=realsense" in text  # how to pick a driver
+    for k in range(5):  # frames flow, and health stays degraded: it is not the camera
+        svc.tick(k * SEC // 30)
+    status, detail = svc.health()
+    svc.close()
+    assert len(bus.messages(keys.COLOR)) == 5
+    assert status == HealthStatus.DEGRADED and detail.startswith("demo source:")
+    assert "webcam: no webcam here" in detail
+    assert bus.messages(keys.CAMERA_INFO)[0].input_source is InputSource.SYNTHETIC
+
+
+def test_demo_chosen_on_purpose_is_healthy_but_synthetic(caplog: pytest.LogCaptureFixture) -> None:
+    bus = MemoryBus()
+    with caplog.at_level(logging.INFO, logger="hyperpalm.camera"):
+        svc = CameraService(bus, CameraSettings(driver="demo"), threaded=False)
+        svc.tick(0)
+    status, detail = svc.health()
+    svc.close()
+    assert status == HealthStatus.OK and not detail.startswith("demo source:")
+    assert not [r for r in caplog.records if r.levelno >= logging.WARNING]
+    assert bus.messages(keys.CAMERA_INFO)[0].input_source is InputSource.SYNTHETIC
+
+
+def test_auto_without_the_demo_fallback_refuses_to_start(no_cameras: list[str]) -> None:
+    settings = CameraSettings(driver="auto", auto_fallback_demo=False)
+    with pytest.raises(DriverUnavailable, match="webcam: no webcam here"):
+        CameraService(MemoryBus(), settings, threaded=False)
+
+
+def test_auto_on_a_webcam_is_healthy_and_live(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(base._REGISTRY, "realsense", missing("realsense"))
+    frame = np.zeros((480, 640, 3), np.uint8)
+
+    class Cap:
+        def isOpened(self) -> bool:
+            return True
+
+        def set(self, _prop: int, _value: float) -> bool:
+            return True
+
+        def read(self) -> tuple[bool, np.ndarray]:
+            return True, frame
+
+        def release(self) -> None:
+            pass
+
+    monkeypatch.setitem(
+        base._REGISTRY, "webcam", lambda s: WebcamDriver(s, opener=lambda _i: Cap())
+    )
+    bus = MemoryBus()
+    svc = CameraService(bus, CameraSettings(driver="auto"), threaded=False)
+    svc.tick(0)
+    status, _detail = svc.health()
+    svc.close()
+    assert svc.driver.name == "webcam" and status == HealthStatus.OK
+    assert bus.messages(keys.CAMERA_INFO)[0].input_source is InputSource.LIVE
 
 
 def test_unknown_driver_is_rejected() -> None:

@@ -1,8 +1,9 @@
 """The driver interface and the registry that builds one from settings.
 
-``auto`` tries, in order: a RealSense (pyrealsense2 imports and a device is attached), a
-webcam (the device node exists and opens), and finally the demo source, so the pipeline
-always has frames.
+``auto`` tries, in order: a RealSense (pyrealsense2 imports and a device is attached), then
+a webcam (the device node exists and opens). If neither opens it falls back to the demo
+source, loudly (a WARNING, and ``OpenedDriver.fallback`` for the service's health), so a
+laptop still has frames; ``auto_fallback_demo = false`` makes it fail instead.
 """
 
 from __future__ import annotations
@@ -10,14 +11,15 @@ from __future__ import annotations
 import importlib
 import logging
 from collections.abc import Callable
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 from hyperpalm_camera.frames import Capture, Intrinsics
 from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera")
-AUTO_ORDER = ("realsense", "webcam", "demo")
+AUTO_ORDER = ("realsense", "webcam")
+AUTO_FALLBACK = "demo"
 
 
 class DriverUnavailable(RuntimeError):
@@ -77,19 +79,42 @@ def factory(name: str) -> Factory:
         raise ValueError(f"unknown camera driver {name!r}; known: {sorted(_FACTORIES)}") from None
 
 
-def create_driver(settings: CameraSettings) -> tuple[CameraDriver, Intrinsics]:
-    """Build and open the configured driver (or the first that works, for ``auto``)."""
+class OpenedDriver(NamedTuple):
+    """An open driver, its intrinsics, and why ``auto`` fell back to the demo ("" if not)."""
+
+    driver: CameraDriver
+    intrinsics: Intrinsics
+    fallback: str = ""
+
+
+def create_driver(settings: CameraSettings) -> OpenedDriver:
+    """Build and open the configured driver (for ``auto``, the first camera that opens)."""
     if settings.driver != "auto":
         driver = factory(settings.driver)(settings)
-        return driver, driver.open()
+        return OpenedDriver(driver, driver.open())
+    failed: list[str] = []
     for name in AUTO_ORDER:
         driver = factory(name)(settings)
         try:
             intrinsics = driver.open()
         except DriverUnavailable as exc:
             log.info("camera auto: %s unavailable (%s)", name, exc)
+            failed.append(f"{name}: {exc}")
             driver.close()
             continue
         log.info("camera auto: using %s", name)
-        return driver, intrinsics
-    raise DriverUnavailable("no camera driver could open")  # demo always opens; kept for mypy
+        return OpenedDriver(driver, intrinsics)
+    tried = "; ".join(failed)
+    if not settings.auto_fallback_demo:
+        raise DriverUnavailable(f"camera auto: no camera opened ({tried}); demo fallback is off")
+    # A warning, not info: on a robot this means nobody's hand is in the loop. The frames are
+    # marked synthetic either way; this is for the operator reading the log.
+    log.warning(
+        "camera auto: no camera opened (%s). THE SCRIPTED DEMO HAND IS DRIVING the pipeline, "
+        "not a real hand. Pick the source with HYPERPALM_CAMERA_DRIVER=realsense or =webcam "
+        "(or =demo to run the demo on purpose); HYPERPALM_CAMERA_AUTO_FALLBACK_DEMO=false "
+        "makes auto fail instead of falling back.",
+        tried,
+    )
+    driver = factory(AUTO_FALLBACK)(settings)
+    return OpenedDriver(driver, driver.open(), fallback=tried)
