@@ -45,7 +45,8 @@ services:
       - /dev/bus/usb:/dev/bus/usb
     environment:
       <<: *env
-      HYPERPALM_CAMERA_DRIVER: ${HYPERPALM_CAMERA_DRIVER:-auto}
+      # The operator PC has a D435. Not auto: with no camera, auto runs the scripted demo hand.
+      HYPERPALM_CAMERA_DRIVER: ${HYPERPALM_CAMERA_DRIVER:-realsense}
 
   gesture:
     <<: *operator

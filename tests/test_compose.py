@@ -83,6 +83,13 @@ def test_environment_names_match_the_settings() -> None:
                 assert var in known, f"{name}: {var} is not a setting of any service"
 
 
+def test_the_camera_defaults_to_a_real_camera_not_auto() -> None:
+    # auto falls back to the scripted demo hand when no camera opens; a deployment must name
+    # its camera, so a missing one fails loudly instead of driving the robot from a script.
+    env = _compose()["services"]["camera"]["environment"]
+    assert env["HYPERPALM_CAMERA_DRIVER"] == "${HYPERPALM_CAMERA_DRIVER:-realsense}"
+
+
 def test_devices_are_mapped_for_hardware() -> None:
     services = _compose()["services"]
     assert any("/dev/bus/usb" in d for d in services["camera"]["devices"])
