@@ -93,4 +93,4 @@ services:
       - /dev/video0:/dev/video0
     environment:
       <<: *env
-      HYPERPALM_ROBOT_CAMERA_DRIVER: ${HYPERPALM_ROBOT_CAMERA_DRIVER:-usb}
+      HYPERPALM_ROBOT_CAMERA_DRIVER: ${HYPERPALM_ROBOT_CAMERA_DRIVER:-webcam}

@@ -27,18 +27,23 @@ def _compose() -> dict[str, Any]:
     return data
 
 
-def _settings_env_names() -> set[str]:
+def _settings_by_env_name() -> dict[str, list[type[HyperpalmSettings]]]:
     for mod in pkgutil.iter_modules():
         if mod.name.startswith("hyperpalm_") and importlib.util.find_spec(mod.name + ".settings"):
             importlib.import_module(mod.name + ".settings")
-    names: set[str] = {"HYPERPALM_CONFIG"}
+    owners: dict[str, list[type[HyperpalmSettings]]] = {}
     stack: list[type[HyperpalmSettings]] = [HyperpalmSettings]
     while stack:
         cls = stack.pop()
         stack.extend(cls.__subclasses__())
         prefix = str(cls.model_config.get("env_prefix", ""))
-        names |= {(prefix + f).upper() for f in cls.model_fields}
-    return names
+        for f in cls.model_fields:
+            owners.setdefault((prefix + f).upper(), []).append(cls)
+    return owners
+
+
+def _settings_env_names() -> set[str]:
+    return {"HYPERPALM_CONFIG"} | set(_settings_by_env_name())
 
 
 def test_compose_parses_and_has_both_sides() -> None:
@@ -81,6 +86,25 @@ def test_environment_names_match_the_settings() -> None:
         for var in svc.get("environment", {}) or {}:
             if var.startswith("HYPERPALM_"):
                 assert var in known, f"{name}: {var} is not a setting of any service"
+
+
+def test_environment_defaults_are_valid_settings(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A default the settings reject crash-loops the container only once it is deployed.
+    owners = _settings_by_env_name()
+    monkeypatch.delenv("HYPERPALM_CONFIG", raising=False)
+    for name, svc in _compose()["services"].items():
+        for var, value in (svc.get("environment", {}) or {}).items():
+            default = re.fullmatch(r"\$\{(\w+):-(.*)\}", str(value))
+            if not var.startswith("HYPERPALM_") or default is None:
+                continue
+            assert default[1] == var, f"{name}: {var} is overridden by {default[1]}"
+            monkeypatch.setenv(var, default[2])
+            for cls in owners.get(var, []):
+                try:
+                    cls()
+                except ValueError as exc:
+                    pytest.fail(f"{name}: {var} default {default[2]!r} rejected: {exc}")
+            monkeypatch.delenv(var)
 
 
 def test_the_camera_defaults_to_a_real_camera_not_auto() -> None:
