@@ -1,7 +1,9 @@
 """The robot's front camera: JPEG frames on ``keys.ROBOT_CAMERA`` from a USB or RealSense camera.
 
 Runs on the robot as its own process: ``python -m hyperpalm_camera.robot_camera``. (The sim
-renderer's frames are published by the servo bridge's sim driver instead.)
+renderer's frames are published by the servo bridge's sim driver instead.) It sends no
+CameraInfo: that key is the hand camera's, whose ``input_source`` says whether commands come
+from a real hand, and this camera's frames feed no command.
 """
 
 from __future__ import annotations

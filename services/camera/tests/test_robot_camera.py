@@ -52,6 +52,9 @@ def test_publishes_decodable_jpeg_at_the_configured_rate() -> None:
     assert image is not None
     assert image.shape == (240, 320, 3)
     assert image[120, 160, 2] > 200 and image[5, 5, 2] < 30
+    # keys.CAMERA_INFO is the hand camera's: downstream reads its input_source as the
+    # provenance of every command, and the robot's (live) camera must not vouch for the hand.
+    assert bus.messages(keys.CAMERA_INFO) == []
 
 
 def test_keeps_running_without_a_camera_and_picks_it_up_later() -> None:
