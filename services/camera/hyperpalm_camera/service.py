@@ -1,8 +1,9 @@
 """The camera service: publishes colour, aligned depth and camera info from one driver.
 
 Subscribes to nothing. Publishes ``keys.COLOR`` (bgr8), ``keys.DEPTH`` (``frame_seq`` = the
-colour frame's header seq) when the source has depth, and ``keys.CAMERA_INFO`` at start and
-every ``info_period_s``. Every header is stamped with the capture time.
+colour frame's header seq) when the source has depth, and ``keys.CAMERA_INFO`` (with the
+driver's ``input_source``: live or synthetic) at start and every ``info_period_s``. Every
+header is stamped with the capture time.
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ class CameraService(Service):
     ) -> None:
         super().__init__(bus)
         self.settings = settings
+        self.fallback = ""  # why auto runs on the demo source; health stays degraded while so
         if driver is None:
-            driver, intrinsics = create_driver(settings)
+            driver, intrinsics, self.fallback = create_driver(settings)
         self.driver = driver
         self.intrinsics = intrinsics if intrinsics is not None else driver.open()
         self.source = FrameSource(driver, settings.fps, threaded, on_frame=bus.wake.set)
@@ -101,18 +103,26 @@ class CameraService(Service):
                 header=self.header(), camera=self.settings.name, driver=self.driver.name,
                 width=i.width, height=i.height, fx=i.fx, fy=i.fy, cx=i.cx, cy=i.cy,
                 has_depth=i.has_depth, depth_scale_m=i.depth_scale_m, fps=self.settings.fps,
+                input_source=self.driver.input_source,
             ),
         )  # fmt: skip
 
     def health(self) -> tuple[HealthStatus, str]:
         src = self.source
         detail = f"{self.driver.name}: {src.captured} frames, {src.overwritten} dropped"
+        status = HealthStatus.OK
         if self._last_frame_s is None:
-            return HealthStatus.DEGRADED, detail + " (no frame yet)"
-        silent_s = time.monotonic() - self._last_frame_s
-        if silent_s > STALE_S:
-            return HealthStatus.DEGRADED, detail + f" (no frame for {silent_s:.1f} s)"
-        return HealthStatus.OK, detail
+            status, detail = HealthStatus.DEGRADED, detail + " (no frame yet)"
+        elif (silent_s := time.monotonic() - self._last_frame_s) > STALE_S:
+            status, detail = HealthStatus.DEGRADED, detail + f" (no frame for {silent_s:.1f} s)"
+        if self.fallback:
+            # Only auto's stand-in for a missing camera degrades; driver=demo chosen on purpose
+            # is healthy. The failed attempts go last: the detail is cut at 500 characters.
+            return (
+                HealthStatus.DEGRADED,
+                f"demo source: auto found no camera; {detail}; {self.fallback}",
+            )
+        return status, detail
 
     def close(self) -> None:
         self.source.close()
