@@ -11,7 +11,7 @@ from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import HandLandmarks, keys
 
 MS = 1_000_000
-T0 = 1_800_000_000 * 10**9
+T0 = 1_700_000_000 * 10**9  # a fixed past instant: the bus drops messages stamped ahead of now
 
 
 def landmarks(seq: int) -> HandLandmarks:

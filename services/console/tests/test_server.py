@@ -19,7 +19,7 @@ from hyperpalm_console.settings import ConsoleSettings
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import keys
 
-T0 = 1_800_000_000 * 10**9
+T0 = 1_700_000_000 * 10**9  # a fixed past instant: the bus drops messages stamped ahead of now
 
 
 Console = tuple[MemoryBus, ConsoleService]

@@ -13,7 +13,7 @@ from hyperpalm_console.video import FrameGate
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import ColorFrame, HealthStatus, keys
 
-T0 = 1_800_000_000 * 10**9
+T0 = 1_700_000_000 * 10**9  # a fixed past instant: the bus drops messages stamped ahead of now
 MS = 1_000_000
 
 
