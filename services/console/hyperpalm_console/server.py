@@ -4,6 +4,9 @@ The service thread posts the newest state (JSON text) and camera frames (binary,
 ``pack_frame``) with ``post``; each browser gets only the newest of each, so a slow client
 skips frames instead of building a backlog. Commands from the page (e-stop, reset) go to
 ``on_command`` (which must not block) and are answered with an ack.
+
+Checked, in this order: every request's Host against the allow-list (before any file or
+socket), then a WebSocket's Origin against its Host.
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ import json
 import logging
 import struct
 import threading
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterable
 from importlib import resources
 from typing import Any
 from urllib.parse import urlsplit
@@ -23,6 +27,8 @@ from websockets.asyncio.server import ServerConnection, serve
 from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
+
+from hyperpalm_console.access import allow_list, host_allowed
 
 log = logging.getLogger("hyperpalm.console.server")
 logging.getLogger("websockets.server").setLevel(logging.WARNING)  # not a line per request
@@ -60,11 +66,15 @@ class _Client:
 class ConsoleServer:
     """Serves the page on ``host:port`` until ``stop()``; ``port`` 0 picks a free one."""
 
-    def __init__(self, host: str, port: int, on_command: CommandHandler) -> None:
+    def __init__(
+        self, host: str, port: int, on_command: CommandHandler, allowed_hosts: Iterable[str] = ()
+    ) -> None:
         self.host = host
         self.port = port
         self.on_command = on_command
+        self.allowed_hosts = allow_list(allowed_hosts, host)
         self.files = static_files()
+        self._refusal_logged = 0.0
         self.loop = asyncio.new_event_loop()
         self._latest: dict[str, Payload] = {}
         self._clients: set[_Client] = set()
@@ -135,6 +145,11 @@ class ConsoleServer:
             client.wake.set()
 
     def _http(self, conn: ServerConnection, request: Request) -> Response | None:
+        if not host_allowed(request.headers.get_all("Host"), self.allowed_hosts, self.port):
+            if time.monotonic() - self._refusal_logged >= 1.0:  # a hostile page can flood
+                self._refusal_logged = time.monotonic()
+                log.warning("refused a request for Host %.80r", request.headers.get_all("Host"))
+            return _response(403, "text/plain", b"Host not allowed (see allowed_hosts)")
         path = urlsplit(request.path).path
         if path == WS_PATH:
             if not _same_origin(request.headers):

@@ -13,6 +13,9 @@ import threading
 import time
 from typing import Any, ClassVar
 
+from pydantic import ValidationError
+
+from hyperpalm_console.access import is_loopback
 from hyperpalm_console.health import HealthBoard
 from hyperpalm_console.latency import LatencyBoard, RateMeter
 from hyperpalm_console.legs import legs_view
@@ -92,16 +95,27 @@ class ConsoleService(Service):
         self._stop = threading.Event()
         self.server: ConsoleServer | None = None
         if serve:
-            self.server = ConsoleServer(settings.host, settings.port, self.handle_command)
+            self.server = ConsoleServer(
+                settings.host, settings.port, self.handle_command, settings.allowed_hosts
+            )
             self.server.start()
+            if not is_loopback(settings.host) and not settings.allowed_hosts:
+                log.warning(
+                    "console bound to %s but allowed_hosts is empty: other machines get 403 "
+                    "until the name they open the page by is listed",
+                    settings.host,
+                )
             threading.Thread(target=self._poll_alive_loop, daemon=True).start()
             print(f"HyperPalm console: {self.url}", flush=True)
 
     @property
     def url(self) -> str:
         port = self.server.port if self.server else self.settings.port
-        host = "127.0.0.1" if self.settings.host in ("0.0.0.0", "") else self.settings.host
-        return f"http://{host}:{port}/"
+        # Bound to every address: print the loopback one of that family (always allowed).
+        host = {"0.0.0.0": "127.0.0.1", "": "127.0.0.1", "::": "::1"}.get(
+            self.settings.host, self.settings.host
+        )
+        return f"http://[{host}]:{port}/" if ":" in host else f"http://{host}:{port}/"
 
     def header(self, origin_stamp_ns: int = 0) -> Header:
         with self._header_lock:
@@ -236,4 +250,10 @@ class ConsoleService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: ConsoleService(bus, ConsoleSettings()), RuntimeSettings())
+    try:
+        settings = ConsoleSettings()
+    except ValidationError as exc:
+        # One line the operator can act on, not a traceback; before Zenoh is even opened.
+        errors = "; ".join(str(e["msg"]).removeprefix("Value error, ") for e in exc.errors())
+        raise SystemExit(f"hyperpalm-console: {errors}") from None
+    run_service(lambda bus: ConsoleService(bus, settings), RuntimeSettings())

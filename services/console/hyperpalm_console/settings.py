@@ -1,10 +1,11 @@
-"""Console settings: where the page is served and how often it is refreshed."""
+"""Console settings: where the page is served, to whom, and how often it is refreshed."""
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator, model_validator
 from pydantic_settings import SettingsConfigDict
 
+from hyperpalm_console.access import canonical_host, is_loopback
 from hyperpalm_runtime.settings import HyperpalmSettings
 
 
@@ -14,7 +15,19 @@ class ConsoleSettings(HyperpalmSettings):
     model_config = SettingsConfigDict(env_prefix="HYPERPALM_CONSOLE_", extra="ignore")
     toml_section = "console"
 
-    host: str = Field(default="127.0.0.1", description="bind address; 0.0.0.0 to share the page")
+    host: str = Field(
+        default="127.0.0.1", description="bind address; one that is not loopback needs allow_remote"
+    )
+    allow_remote: bool = Field(
+        default=False,
+        description="let host be a non-loopback address (0.0.0.0, a LAN IP): whoever reaches "
+        "the page can use its buttons",
+    )
+    allowed_hosts: list[str] = Field(
+        default_factory=list,
+        description="names or addresses (no port) the page may be opened by, besides 127.0.0.1, "
+        "localhost and [::1]",
+    )
     port: int = Field(default=8080, ge=0, le=65535, description="0 picks a free port")
     state_hz: float = Field(default=15.0, gt=0.0, le=30.0, description="state pushes per second")
     video_fps: float = Field(default=12.0, gt=0.0, le=30.0, description="frames/s per camera")
@@ -25,3 +38,18 @@ class ConsoleSettings(HyperpalmSettings):
     )
     alive_period_s: float = Field(default=1.0, gt=0.0, description="liveliness poll period")
     stale_s: float = Field(default=2.5, gt=0.0, description="silent this long: shown as stale")
+
+    @field_validator("allowed_hosts")
+    @classmethod
+    def _canonical_hosts(cls, v: list[str]) -> list[str]:
+        return [canonical_host(h) for h in v]
+
+    @model_validator(mode="after")
+    def _loopback_unless_remote_allowed(self) -> ConsoleSettings:
+        # The page stops and re-arms the robot: serving it beyond this machine is a decision.
+        if not self.allow_remote and not is_loopback(self.host):
+            raise ValueError(
+                f"console host {self.host!r} is not a loopback address; set allow_remote=true "
+                "(HYPERPALM_CONSOLE_ALLOW_REMOTE=1) to serve the page to other machines"
+            )
+        return self

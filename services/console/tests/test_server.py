@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import base64
 import json
+import os
+import re
+import socket
 import struct
 import urllib.error
 import urllib.request
@@ -41,6 +45,38 @@ def get(url: str) -> tuple[int, str, bytes]:
             return r.status, r.headers["Content-Type"], r.read()
     except urllib.error.HTTPError as e:
         return e.code, e.headers["Content-Type"], e.read()
+
+
+def raw_request(port: int, path: str, headers: dict[str, str]) -> tuple[int, bytes]:
+    """Send one hand-written HTTP/1.1 request (any Host) and return its status and body."""
+    lines = [f"GET {path} HTTP/1.1", *(f"{k}: {v}" for k, v in headers.items()), "", ""]
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as sock:
+        sock.sendall("\r\n".join(lines).encode())
+        data = b""
+        while b"\r\n\r\n" not in data:
+            chunk = sock.recv(4096)
+            if not chunk:
+                break
+            data += chunk
+        head, _, body = data.partition(b"\r\n\r\n")
+        length = re.search(rb"(?i)content-length: *(\d+)", head)
+        while length and len(body) < int(length[1]):
+            chunk = sock.recv(65536)
+            if not chunk:
+                break
+            body += chunk
+    return int(head.split(b" ", 2)[1]), body
+
+
+def upgrade_headers(host: str, origin: str) -> dict[str, str]:
+    return {
+        "Host": host,
+        "Origin": origin,
+        "Upgrade": "websocket",
+        "Connection": "Upgrade",
+        "Sec-WebSocket-Key": base64.b64encode(os.urandom(16)).decode(),
+        "Sec-WebSocket-Version": "13",
+    }
 
 
 def test_serves_the_bundled_page_and_nothing_else(console: Console) -> None:
@@ -95,3 +131,25 @@ def test_a_cross_origin_page_cannot_open_the_websocket(console: Console) -> None
     _bus, svc = console
     with pytest.raises(Exception, match="403"):
         connect(svc.url.replace("http", "ws") + "ws", origin=Origin("http://evil.example"))
+
+
+def test_a_rebound_host_is_refused_before_any_file(console: Console) -> None:
+    """DNS rebinding: evil.example re-pointed at 127.0.0.1, so Host and Origin agree."""
+    _bus, svc = console
+    port = svc.server.port
+    for host in ("evil.example", f"evil.example:{port}"):
+        for path in ("/", "/app.js"):
+            status, body = raw_request(port, path, {"Host": host, "Origin": f"http://{host}"})
+            assert status == 403 and b"E-STOP" not in body
+    assert raw_request(port, "/", {"Host": f"localhost:{port}"})[0] == 200
+
+
+def test_a_rebound_host_cannot_open_the_websocket(console: Console) -> None:
+    _bus, svc = console
+    port = svc.server.port
+    evil = f"evil.example:{port}"
+    assert raw_request(port, "/ws", upgrade_headers(evil, f"http://{evil}"))[0] == 403
+    assert svc.server.clients == 0
+    # The same handshake by this server's own name opens (the request above was well formed).
+    ok = f"127.0.0.1:{port}"
+    assert raw_request(port, "/ws", upgrade_headers(ok, f"http://{ok}"))[0] == 101
