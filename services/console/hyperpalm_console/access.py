@@ -1,4 +1,4 @@
-"""Who may reach the page: the Host allow-list.
+"""Who may reach the page and use its controls: the Host allow-list and per-page tokens.
 
 A browser sends the Host it was pointed at, so a page of another site whose name was
 re-pointed at this machine (DNS rebinding) arrives with that site's name as Host, and its
@@ -8,8 +8,11 @@ ones always, any other name or address only when the settings list it (a shared 
 
 from __future__ import annotations
 
+import hmac
 import ipaddress
 import re
+import secrets
+from collections import deque
 from collections.abc import Iterable
 
 LOOPBACK_HOSTS: tuple[str, ...] = ("127.0.0.1", "localhost", "::1")
@@ -64,6 +67,25 @@ def host_allowed(values: list[str], allowed: frozenset[str], port: int) -> bool:
     except ValueError:
         return False
     return name in allowed
+
+
+class PageTokens:
+    """The tokens of the last ``keep`` pages served: a WebSocket showing one came from a page
+    this console served, not from a script that only reached the port."""
+
+    def __init__(self, keep: int = 32) -> None:
+        self._tokens: deque[str] = deque(maxlen=keep)
+
+    def issue(self) -> str:
+        token = secrets.token_urlsafe(24)
+        self._tokens.append(token)
+        return token
+
+    def valid(self, token: object) -> bool:
+        if not isinstance(token, str) or not token:
+            return False
+        # Compare with every kept token in constant time: no early exit hints at a prefix.
+        return any([hmac.compare_digest(token, t) for t in self._tokens])
 
 
 def allow_list(extra: Iterable[str], bind_host: str) -> frozenset[str]:

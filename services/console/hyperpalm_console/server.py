@@ -6,7 +6,8 @@ skips frames instead of building a backlog. Commands from the page (e-stop, rese
 ``on_command`` (which must not block) and are answered with an ack.
 
 Checked, in this order: every request's Host against the allow-list (before any file or
-socket), then a WebSocket's Origin against its Host.
+socket), a WebSocket's Origin against its Host, and, for every command but an e-stop, that
+the connection has shown the token of a page this server served (its ``hello``).
 """
 
 from __future__ import annotations
@@ -28,13 +29,20 @@ from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 
-from hyperpalm_console.access import allow_list, host_allowed
+from hyperpalm_console.access import PageTokens, allow_list, host_allowed
 
 log = logging.getLogger("hyperpalm.console.server")
 logging.getLogger("websockets.server").setLevel(logging.WARNING)  # not a line per request
 Payload = str | bytes
 CommandHandler = Callable[[dict[str, Any]], dict[str, Any]]
 WS_PATH = "/ws"
+PAGE_PATHS = ("/", "/index.html")
+TOKEN_SLOT = b'<meta name="hp-token" content="">'
+"""Where index.html gets its page token."""
+TOKEN_FREE = frozenset({"estop"})
+"""Commands accepted without a page token. A stop must never be refused: not for a missing or
+stale token (a page left open across a console restart), not for anything else. Every other
+command, including any added later, needs the token."""
 _TYPES = {
     "html": "text/html; charset=utf-8",
     "js": "text/javascript; charset=utf-8",
@@ -59,6 +67,7 @@ def static_files() -> dict[str, tuple[str, bytes]]:
 class _Client:
     def __init__(self, ws: ServerConnection) -> None:
         self.ws = ws
+        self.has_token = False  # showed the token of a page this server served
         self.dirty: set[str] = set()
         self.wake = asyncio.Event()
 
@@ -74,6 +83,9 @@ class ConsoleServer:
         self.on_command = on_command
         self.allowed_hosts = allow_list(allowed_hosts, host)
         self.files = static_files()
+        if self.files["/index.html"][1].count(TOKEN_SLOT) != 1:
+            raise RuntimeError("index.html has no hp-token meta slot: its buttons would not work")
+        self.tokens = PageTokens()
         self._refusal_logged = 0.0
         self.loop = asyncio.new_event_loop()
         self._latest: dict[str, Payload] = {}
@@ -155,6 +167,10 @@ class ConsoleServer:
             if not _same_origin(request.headers):
                 return _response(403, "text/plain", b"cross-origin WebSocket refused")
             return None  # go on with the WebSocket handshake
+        if path in PAGE_PATHS:
+            ctype, page = self.files["/index.html"]
+            meta = f'<meta name="hp-token" content="{self.tokens.issue()}">'
+            return _response(200, ctype, page.replace(TOKEN_SLOT, meta.encode()))
         found = self.files.get(path)
         if found is None:
             return _response(404, "text/plain", b"not found")
@@ -168,7 +184,7 @@ class ConsoleServer:
         sender = asyncio.create_task(self._send_loop(client))
         try:
             async for raw in ws:
-                await ws.send(json.dumps(await self._command(raw)))
+                await ws.send(json.dumps(await self._command(client, raw)))
         except ConnectionClosed:
             pass
         finally:
@@ -184,13 +200,23 @@ class ConsoleServer:
                 for kind in sorted(kinds, key=lambda k: k != "state"):  # state first
                     await client.ws.send(self._latest[kind])
 
-    async def _command(self, raw: Payload) -> dict[str, Any]:
+    async def _command(self, client: _Client, raw: Payload) -> dict[str, Any]:
         try:
             cmd = json.loads(raw)
             if not isinstance(cmd, dict):
                 raise ValueError("a command is a JSON object")
         except ValueError as exc:
             return {"type": "ack", "ok": False, "error": f"bad command: {exc}"}
+        kind = cmd.get("type")
+        ack = {"type": "ack", "command": kind, "id": cmd.get("id")}
+        if kind == "hello":
+            client.has_token = self.tokens.valid(cmd.get("token"))
+            if client.has_token:
+                return {**ack, "ok": True}
+            return {**ack, "ok": False, "error": "unknown page token: reload the page"}
+        if kind not in TOKEN_FREE and not client.has_token:
+            log.warning("refused %.40r from a connection without a page token", kind)
+            return {**ack, "ok": False, "error": f"{kind} refused: no page token (reload the page)"}
         try:
             # Called on the loop itself: a Zenoh put only queues (~0.1 ms), and an e-stop
             # should not wait for a worker thread to be scheduled on a busy machine.
@@ -198,7 +224,7 @@ class ConsoleServer:
         except Exception as exc:
             log.exception("command %r failed", cmd.get("type"))
             reply = {"ok": False, "error": str(exc)}
-        return {"type": "ack", "command": cmd.get("type"), "id": cmd.get("id"), **reply}
+        return {**ack, **reply}
 
 
 def pack_frame(tag: bytes, meta: dict[str, Any], jpeg: bytes) -> bytes:
@@ -221,7 +247,11 @@ def _response(status: int, content_type: str, body: bytes) -> Response:
         [
             ("Content-Type", content_type),
             ("Content-Length", str(len(body))),
-            ("Cache-Control", "no-store"),
+            ("Cache-Control", "no-store"),  # a page token must not outlive its page
+            # Framed by another site, the page would keep its token and take clicks meant
+            # for that site (a RESET and its "Yes, reset"): never inside a frame.
+            ("X-Frame-Options", "DENY"),
+            ("Content-Security-Policy", "frame-ancestors 'none'"),
             ("Connection", "close"),
         ]
     )

@@ -1,4 +1,4 @@
-"""Who may reach the console: the Host allow-list and the loopback default."""
+"""Who may reach the console: the Host allow-list, page tokens and the loopback default."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from hyperpalm_console.access import allow_list, host_allowed
+from hyperpalm_console.access import PageTokens, allow_list, host_allowed
 from hyperpalm_console.settings import ConsoleSettings
 
 PORT = 8080
@@ -66,6 +66,17 @@ def test_a_loopback_bind_address_is_allowed_so_the_printed_url_opens() -> None:
 def test_allowed_hosts_entries_are_bare_names_or_addresses(entry: str) -> None:
     with pytest.raises(ValueError, match="not a host name"):
         ConsoleSettings(allowed_hosts=[entry])
+
+
+def test_page_tokens_are_fresh_and_only_the_last_32_kept() -> None:
+    tokens = PageTokens()
+    first = tokens.issue()
+    later = [tokens.issue() for _ in range(31)]
+    assert first not in later and len(first) >= 32
+    assert tokens.valid(first) and all(tokens.valid(t) for t in later)
+    assert not tokens.valid("not-a-token") and not tokens.valid("") and not tokens.valid(None)
+    tokens.issue()
+    assert not tokens.valid(first) and tokens.valid(later[0])
 
 
 @pytest.mark.parametrize("host", ["0.0.0.0", "::", "", "192.168.1.50", "console.lan"])

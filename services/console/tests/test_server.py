@@ -79,6 +79,22 @@ def upgrade_headers(host: str, origin: str) -> dict[str, str]:
     }
 
 
+def page_token(url: str) -> str:
+    m = re.search(rb'<meta name="hp-token" content="([A-Za-z0-9_-]+)">', get(url)[2])
+    assert m is not None, "no token in the page"
+    return m[1].decode()
+
+
+def command(ws: Any, cmd: dict[str, Any]) -> dict[str, Any]:
+    """Send one command and return its ack (state and frames in between are skipped)."""
+    ws.send(json.dumps(cmd))
+    while True:
+        m = ws.recv(timeout=5)
+        if isinstance(m, str) and json.loads(m)["type"] == "ack":
+            ack: dict[str, Any] = json.loads(m)
+            return ack
+
+
 def test_serves_the_bundled_page_and_nothing_else(console: Console) -> None:
     _bus, svc = console
     status, ctype, body = get(svc.url)
@@ -140,7 +156,7 @@ def test_a_rebound_host_is_refused_before_any_file(console: Console) -> None:
     for host in ("evil.example", f"evil.example:{port}"):
         for path in ("/", "/app.js"):
             status, body = raw_request(port, path, {"Host": host, "Origin": f"http://{host}"})
-            assert status == 403 and b"E-STOP" not in body
+            assert status == 403 and b"E-STOP" not in body and b"hp-token" not in body
     assert raw_request(port, "/", {"Host": f"localhost:{port}"})[0] == 200
 
 
@@ -153,3 +169,37 @@ def test_a_rebound_host_cannot_open_the_websocket(console: Console) -> None:
     # The same handshake by this server's own name opens (the request above was well formed).
     ok = f"127.0.0.1:{port}"
     assert raw_request(port, "/ws", upgrade_headers(ok, f"http://{ok}"))[0] == 101
+
+
+def test_each_page_gets_a_fresh_token_and_cannot_be_framed(console: Console) -> None:
+    _bus, svc = console
+    assert page_token(svc.url) != page_token(svc.url + "index.html")
+    with urllib.request.urlopen(svc.url, timeout=5) as r:
+        assert r.headers["X-Frame-Options"] == "DENY"
+        assert r.headers["Cache-Control"] == "no-store"
+
+
+def test_a_reset_needs_the_page_token(console: Console) -> None:
+    bus, svc = console
+    with connect(svc.url.replace("http", "ws") + "ws") as ws:
+        reset = {"type": "reset", "confirm": True, "latch_id": "L7"}
+        ack = command(ws, reset)
+        assert ack["ok"] is False and "token" in ack["error"]
+        assert command(ws, {"type": "hello", "token": "guessed"})["ok"] is False
+        assert command(ws, reset)["ok"] is False
+        assert bus.messages(keys.ESTOP_RESET) == []
+        assert command(ws, {"type": "hello", "token": page_token(svc.url)})["ok"] is True
+        assert command(ws, {**reset, "id": 3}) == {
+            "type": "ack", "command": "reset", "id": 3, "ok": True,
+        }  # fmt: skip
+    [msg] = bus.messages(keys.ESTOP_RESET)
+    assert msg.confirm is True
+
+
+def test_an_estop_goes_out_without_a_token_or_with_a_stale_one(console: Console) -> None:
+    bus, svc = console
+    with connect(svc.url.replace("http", "ws") + "ws") as ws:
+        assert command(ws, {"type": "estop", "reason": "no token"})["ok"] is True
+        assert command(ws, {"type": "hello", "token": "from-an-earlier-run"})["ok"] is False
+        assert command(ws, {"type": "estop", "reason": "stale token"})["ok"] is True
+    assert [m.reason for m in bus.messages(keys.ESTOP)] == ["no token", "stale token"]

@@ -6,6 +6,9 @@ const HAND_EDGES = [[0,1],[1,2],[2,3],[3,4],[0,5],[5,6],[6,7],[7,8],[5,9],[9,10]
   [9,13],[13,14],[14,15],[15,16],[13,17],[0,17],[17,18],[18,19],[19,20]];
 const LEG_COLOURS = { fl: "#4c9aff", fr: "#ff7b72", rl: "#7ee787", rr: "#e3b341" };
 
+// This page's own token (the server puts a fresh one in every page it serves). The first
+// message on each connection shows it; without it the server takes nothing but an e-stop.
+const TOKEN = document.querySelector('meta[name="hp-token"]').content;
 let ws = null;
 let state = null;
 let overlay = null;  // landmarks of the hand frame on screen
@@ -25,7 +28,7 @@ function connect() {
   const proto = location.protocol === "https:" ? "wss:" : "ws:";
   ws = new WebSocket(`${proto}//${location.host}/ws`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => setConn("live", "ok");
+  ws.onopen = () => { ws.send(JSON.stringify({ type: "hello", token: TOKEN })); setConn("live", "ok"); };
   ws.onclose = () => { setConn("disconnected: e-stop from this page is unavailable", "bad"); setTimeout(connect, 1000); };
   ws.onmessage = (ev) => {
     if (typeof ev.data === "string") {
@@ -58,6 +61,12 @@ function send(cmd) {
 }
 
 function onAck(msg) {
+  if (msg.command === "hello") {
+    // A page from before a console restart: its token is unknown; E-STOP still works.
+    if (!msg.ok) setText("command-status", "RESET unavailable: reload the page (E-STOP works)");
+    document.body.dataset.token = msg.ok ? "ok" : "refused";
+    return;
+  }
   const t = new Date().toLocaleTimeString();
   setText("command-status", msg.ok ? `${msg.command} delivered ${t}` : `${msg.command} failed: ${msg.error}`);
 }
