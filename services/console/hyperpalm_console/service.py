@@ -220,7 +220,11 @@ class ConsoleService(Service):
 
     # --- the page's commands -----------------------------------------------------------
     def handle_command(self, cmd: dict[str, Any]) -> dict[str, Any]:
-        """An e-stop always goes out; a reset only with ``confirm`` exactly true."""
+        """An e-stop always goes out; a reset only with ``confirm`` exactly true, naming the
+        latch it clears (``latch_id``, '' when the page showed none: the bridge refuses it).
+
+        The server has already refused any command but an e-stop without a page token.
+        """
         kind = cmd.get("type")
         reason = str(cmd.get("reason") or "operator console")[:200]
         if kind == "estop":
@@ -231,10 +235,19 @@ class ConsoleService(Service):
         if kind == "reset":
             if cmd.get("confirm") is not True:
                 return {"ok": False, "error": "a reset needs confirm: true"}
-            msg = EStopReset(header=self.header(), reason=reason, confirm=True)
+            latch_id = cmd.get("latch_id")
+            latch_id = "" if latch_id is None else latch_id
+            if not isinstance(latch_id, str):
+                return {"ok": False, "error": "latch_id must be a string"}
+            try:
+                msg = EStopReset(
+                    header=self.header(), reason=reason, confirm=True, latch_id=latch_id
+                )
+            except ValidationError:
+                return {"ok": False, "error": "latch_id is not a valid latch id"}
             self.bus.publish(keys.ESTOP_RESET, msg)
             self.resets_sent += 1
-            log.warning("e-stop reset sent from the console: %s", reason)
+            log.warning("e-stop reset of latch %r sent from the console: %s", latch_id, reason)
             return {"ok": True}
         return {"ok": False, "error": f"unknown command {kind!r}"}
 

@@ -210,11 +210,12 @@ def health(service: str, stamp_ns: int, status: HealthStatus = HealthStatus.OK) 
     return keys.HEALTH, msg, {"service": service}
 
 
-def safety(stamp_ns: int, estopped: bool = False) -> Stage:
+def safety(stamp_ns: int, estopped: bool = False, latch_id: str = "") -> Stage:
     msg = SafetyState(
         header=header("servo_bridge", 1, stamp_ns),
         estopped=estopped,
         torque_enabled=not estopped,
         layer=SafetyLayer.ESTOP if estopped else SafetyLayer.NONE,
+        latch_id=latch_id,
     )
     return keys.SAFETY_STATE, msg, {}

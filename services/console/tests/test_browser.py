@@ -119,6 +119,18 @@ def open_page(browser: Any, url: str) -> Any:
     return page
 
 
+def publish_until(bus: ZenohBus, page: Any, stages: Any, shown: str) -> None:
+    """Publish ``stages()`` (fresh stamps each time) until the page shows ``shown`` (a JS
+    expression): the console's subscription may not have reached the router yet."""
+
+    def sent_and_shown() -> bool:
+        for topic, msg, params in stages():
+            bus.publish(topic, msg, **params)
+        return bool(page.evaluate(shown))
+
+    assert wait_for(sent_and_shown, 15.0, period_s=0.2), f"page never showed: {shown}"
+
+
 class Session:
     """Replays the scripted pipeline at 20 Hz on the bus, as live services would."""
 
@@ -201,8 +213,16 @@ def test_reset_asks_first_and_cancel_sends_nothing(
     with ZenohBus(peer_settings(endpoint, robot)) as bus:
         resets = bus.events(keys.ESTOP_RESET)
         page = open_page(browser, console)
+        publish_until(
+            bus,
+            page,
+            lambda: [safety(now_ns(), estopped=True, latch_id="L42")],
+            "document.getElementById('safety-badge').dataset.estopped === 'true'",
+        )
+        page.wait_for_selector("body[data-token=ok]")  # the page showed its token
         page.click("#reset")
         assert page.is_visible("#reset-dialog")
+        assert page.inner_text("#reset-latch") == "L42"  # the latch on screen is named
         page.click("#reset-cancel")
         assert not page.is_visible("#reset-dialog")
         page.click("#reset")
@@ -210,6 +230,7 @@ def test_reset_asks_first_and_cancel_sends_nothing(
         assert wait_for(lambda: len(resets) > 0, 10.0), "confirmed reset never arrived"
         [reset] = resets.drain()
         assert reset.confirm is True  # and the cancelled one was never sent
+        assert reset.latch_id == "L42"
 
 
 @pytest.mark.skipif(not HAVE_BRIDGE, reason="hyperpalm_servo_bridge is not installed")
@@ -226,6 +247,7 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             states = bus.latest(keys.SAFETY_STATE)
             history = bus.events(keys.SAFETY_STATE, maxlen=10_000)
             estops = bus.events(keys.ESTOP)
+            resets = bus.events(keys.ESTOP_RESET)
 
             def state() -> SafetyState | None:
                 return states.peek()
@@ -250,10 +272,12 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             assert page.inner_text("#safety-badge") == "E-STOPPED"
             ARTIFACTS.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(ARTIFACTS / "console-estop.png"), full_page=True)
-            # A confirmed reset clears it again.
+            # A confirmed reset clears it again, naming the latch the bridge reported.
             page.click("#reset")
             page.click("#reset-confirm")
             assert wait_for(lambda: not state().estopped, 10.0), bridge.output()  # type: ignore[union-attr]
+            assert wait_for(lambda: len(resets) > 0, 5.0), "the console's reset never arrived"
+            assert resets.drain()[0].latch_id == latched.latch_id
     finally:
         bridge.stop()
 

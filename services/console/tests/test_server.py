@@ -179,7 +179,7 @@ def test_each_page_gets_a_fresh_token_and_cannot_be_framed(console: Console) -> 
         assert r.headers["Cache-Control"] == "no-store"
 
 
-def test_a_reset_needs_the_page_token(console: Console) -> None:
+def test_a_reset_needs_the_page_token_and_names_the_latch(console: Console) -> None:
     bus, svc = console
     with connect(svc.url.replace("http", "ws") + "ws") as ws:
         reset = {"type": "reset", "confirm": True, "latch_id": "L7"}
@@ -193,7 +193,7 @@ def test_a_reset_needs_the_page_token(console: Console) -> None:
             "type": "ack", "command": "reset", "id": 3, "ok": True,
         }  # fmt: skip
     [msg] = bus.messages(keys.ESTOP_RESET)
-    assert msg.confirm is True
+    assert msg.latch_id == "L7" and msg.confirm is True
 
 
 def test_an_estop_goes_out_without_a_token_or_with_a_stale_one(console: Console) -> None:

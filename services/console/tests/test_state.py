@@ -130,11 +130,38 @@ def test_a_reset_is_never_implied(cmd: dict) -> None:
     assert bus.messages(keys.ESTOP_RESET) == []
 
 
-def test_a_confirmed_reset_goes_out() -> None:
+def test_a_confirmed_reset_goes_out_naming_the_latch() -> None:
+    bus, svc = make()
+    cmd = {"type": "reset", "confirm": True, "latch_id": "a1b2"}
+    assert svc.handle_command(cmd)["ok"] is True
+    [msg] = bus.messages(keys.ESTOP_RESET)
+    assert msg.confirm is True and msg.latch_id == "a1b2"
+
+
+def test_a_reset_without_a_latch_id_names_none() -> None:
     bus, svc = make()
     assert svc.handle_command({"type": "reset", "confirm": True})["ok"] is True
     [msg] = bus.messages(keys.ESTOP_RESET)
-    assert msg.confirm is True
+    assert msg.latch_id == ""  # the bridge clears nothing for it
+
+
+@pytest.mark.parametrize("latch_id", [7, ["a"], "x" * 65])
+def test_a_reset_with_a_malformed_latch_id_is_refused(latch_id: object) -> None:
+    bus, svc = make()
+    reply = svc.handle_command({"type": "reset", "confirm": True, "latch_id": latch_id})
+    assert reply["ok"] is False and "latch_id" in reply["error"]
+    assert bus.messages(keys.ESTOP_RESET) == []
+
+
+def test_state_carries_the_latch_and_why_control_is_blocked() -> None:
+    bus, svc = make()
+    [mode] = [m for t, m, _ in frame_messages(0, T0) if t is keys.MODE_STATE]
+    blocked = mode.model_copy(update={"blocked": "landmarks 9 Hz < 15 Hz"})
+    publish(bus, [safety(T0, estopped=True, latch_id="a1b2"), (keys.MODE_STATE, blocked, {})])
+    svc.tick(T0 + 40 * MS)
+    v = svc.last_state["values"]
+    assert v["safety"]["latch_id"] == "a1b2"
+    assert v["mode"]["blocked"] == "landmarks 9 Hz < 15 Hz"
 
 
 def test_hand_frames_are_reencoded_to_jpeg_downscaled() -> None:

@@ -14,6 +14,7 @@ let state = null;
 let overlay = null;  // landmarks of the hand frame on screen
 let nextId = 1;
 let view = { yaw: -0.7, pitch: 0.45 };  // legs camera, rad
+let resetLatch = "";  // the latch shown when the reset dialog opened: the one the operator clears
 
 const fmt = (v, d = 2) => (v === null || v === undefined || Number.isNaN(v)) ? "–" : Number(v).toFixed(d);
 const deg = (rad) => rad * 180 / Math.PI;
@@ -197,7 +198,8 @@ function renderSafety(s) {
   if (s && stale) badge.textContent += " · stale";
   kvTable("safety", s ? [
     ["e-stopped", String(s.estopped)], ["torque", s.torque_enabled ? "on" : "off"],
-    ["layer", s.layer], ["reason", s.reason || "–"], ["lease", s.lease_holder || "–"],
+    ["layer", s.layer], ["reason", s.reason || "–"], ["latch", s.latch_id || "–"],
+    ["lease", s.lease_holder || "–"],
     ["rejected / clamped", `${s.rejected} / ${s.clamped}`],
   ] : []);
 }
@@ -305,11 +307,18 @@ function escapeHtml(s) {
 // --- buttons ----------------------------------------------------------------------------
 function estop() { send({ type: "estop", reason: "operator console button" }); }
 $("estop").addEventListener("click", estop);
-$("reset").addEventListener("click", () => { $("reset-dialog").hidden = false; $("reset-cancel").focus(); });
+$("reset").addEventListener("click", () => {
+  // The reset names this latch even if another e-stop latches before "Yes": the bridge then
+  // refuses it, since the operator confirmed clearing the one on screen, not the new one.
+  resetLatch = (state && state.values.safety && state.values.safety.latch_id) || "";
+  setText("reset-latch", resetLatch || "none shown");
+  $("reset-dialog").hidden = false;
+  $("reset-cancel").focus();
+});
 $("reset-cancel").addEventListener("click", () => { $("reset-dialog").hidden = true; });
 $("reset-confirm").addEventListener("click", () => {
   $("reset-dialog").hidden = true;
-  send({ type: "reset", confirm: true, reason: "operator confirmed reset on the console" });
+  send({ type: "reset", confirm: true, latch_id: resetLatch, reason: "operator confirmed reset on the console" });
 });
 document.addEventListener("keydown", (ev) => {
   if (ev.code === "Space" && $("reset-dialog").hidden) { ev.preventDefault(); estop(); }
