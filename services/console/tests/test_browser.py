@@ -22,7 +22,7 @@ from console_session import frame_messages, health, safety
 
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import SafetyState, keys, now_ns
+from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns
 
 pytestmark = pytest.mark.integration
 sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright (test extra)")
@@ -231,6 +231,60 @@ def test_reset_asks_first_and_cancel_sends_nothing(
         [reset] = resets.drain()
         assert reset.confirm is True  # and the cancelled one was never sent
         assert reset.latch_id == "L42"
+
+
+def test_page_turns_red_when_control_is_blocked(
+    loopback: tuple[str, str], console: str, browser: Any
+) -> None:
+    endpoint, robot = loopback
+    [mode] = [m for t, m, _ in frame_messages(0, now_ns()) if t is keys.MODE_STATE]
+    assert isinstance(mode, ModeState)
+
+    def modes(blocked: str, status: HealthStatus) -> list[Any]:
+        stamp = mode.header.model_copy(update={"stamp_ns": now_ns()})
+        msg = mode.model_copy(update={"blocked": blocked, "header": stamp})
+        return [(keys.MODE_STATE, msg, {}), health("modes", now_ns(), status)]
+
+    badge = "document.getElementById('control-badge')"
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        bus.declare_token(keys.alive_key(robot, "modes"))
+        page = open_page(browser, console)
+        publish_until(
+            bus,
+            page,
+            lambda: modes("landmarks 9 Hz < 15 Hz", HealthStatus.OK),
+            f"!{badge}.hidden && {badge}.textContent === 'cannot drive: landmarks 9 Hz < 15 Hz'",
+        )
+        assert page.is_visible("#control-badge")
+        assert page.inner_text("#mode-blocked") == "landmarks 9 Hz < 15 Hz"
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "console-blocked.png"))
+        publish_until(
+            bus, page, lambda: modes("", HealthStatus.DEGRADED),
+            f"!{badge}.hidden && {badge}.textContent.startsWith('modes degraded')",
+        )  # fmt: skip
+        publish_until(bus, page, lambda: modes("", HealthStatus.OK), f"{badge}.hidden")
+        assert page.get_attribute("#control-badge", "data-blocked") == "false"
+
+
+def test_bus_text_is_shown_as_text_not_markup(
+    loopback: tuple[str, str], console: str, browser: Any
+) -> None:
+    """Markup in a message must never run in the page: a script there would hold its token."""
+    endpoint, robot = loopback
+    evil = '<img id="injected" src="x" onerror="window.hpInjected = 1">'
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        page = open_page(browser, console)
+
+        def stages() -> list[Any]:
+            [(topic, msg, params)] = [safety(now_ns())]
+            return [(topic, msg.model_copy(update={"reason": evil}), params)]
+
+        publish_until(
+            bus, page, stages, "document.getElementById('safety').textContent.includes('<img')"
+        )
+        assert page.query_selector("#injected") is None
+        assert page.evaluate("window.hpInjected") is None
 
 
 @pytest.mark.skipif(not HAVE_BRIDGE, reason="hyperpalm_servo_bridge is not installed")

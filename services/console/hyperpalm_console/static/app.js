@@ -20,8 +20,9 @@ const fmt = (v, d = 2) => (v === null || v === undefined || Number.isNaN(v)) ? "
 const deg = (rad) => rad * 180 / Math.PI;
 
 function setText(id, text) { const el = $(id); if (el.textContent !== String(text)) el.textContent = text; }
+// Values are text from the bus, never markup: a script injected there would hold the token.
 function kvTable(id, rows) {
-  $(id).innerHTML = rows.map(([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("");
+  $(id).innerHTML = rows.map(([k, v]) => `<tr><th>${k}</th><td>${escapeHtml(v)}</td></tr>`).join("");
 }
 
 // --- connection -------------------------------------------------------------------------
@@ -148,7 +149,7 @@ function render() {
   setText("gesture-hand", g ? (g.hand_present ? "present" : "absent") : "–");
   $("gesture-conf-bar").style.width = g ? `${g.confidence * 100}%` : "0";
   $("gesture-probs").innerHTML = g ? Object.entries(g.probabilities).map(([k, p]) =>
-    `<tr><td>${k}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
+    `<tr><td>${escapeHtml(k)}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
   staleClass("gesture-label", "gesture");
 
   const m = v.mode;
@@ -160,6 +161,8 @@ function render() {
   setText("mode-last", m ? m.last_gesture : "–");
   setText("mode-transitions", m ? m.transitions : "–");
   setText("mode-reason", m ? (m.reason || "–") : "–");
+  setText("mode-blocked", m ? (m.blocked || "–") : "–");
+  renderControl(m, state.services);
 
   const p = v.hand_pose;
   setText("hand-pose-valid", p ? (p.valid ? `valid · ${p.method}${p.has_depth ? " · depth" : ""}` : "no pose") : "");
@@ -185,6 +188,20 @@ function render() {
   renderJoints(v.joint_states);
   renderLatency(state.latency);
   renderServices(state.services);
+}
+
+// Red when the operator cannot (or should not) drive: the modes service says why an Open
+// would not engage, or its own health is not ok.
+function renderControl(m, services) {
+  const modes = services.find((s) => s.service === "modes");
+  const why = [];
+  if (m && m.blocked) why.push(`cannot drive: ${m.blocked}`);
+  if (modes && modes.status !== "ok") why.push(`modes ${modes.status}${modes.detail ? `: ${modes.detail}` : ""}`);
+  const badge = $("control-badge");
+  badge.hidden = why.length === 0;
+  badge.dataset.blocked = String(why.length > 0);
+  setText("control-badge", why.join(" · "));
+  $("mode-panel").classList.toggle("unsafe", why.length > 0);
 }
 
 function renderSafety(s) {
@@ -296,7 +313,7 @@ function renderLatency(lat) {
 
 function renderServices(rows) {
   $("services").innerHTML = "<tr><th>service</th><th>status</th><th>loop Hz</th><th>CPU s</th><th>RSS MB</th><th>malformed</th><th>detail</th></tr>" +
-    rows.map((s) => `<tr data-service="${s.service}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${s.service}</td><td>${s.status}</td>` +
+    rows.map((s) => `<tr data-service="${escapeHtml(s.service)}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${escapeHtml(s.service)}</td><td>${s.status}</td>` +
       `<td>${fmt(s.tick_hz, 1)}</td><td>${fmt(s.cpu_s, 1)}</td><td>${fmt(s.rss_mb, 0)}</td><td>${s.malformed}</td><td class="muted">${escapeHtml(s.detail)}</td></tr>`).join("");
 }
 
