@@ -312,6 +312,8 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             page.wait_for_selector("#safety-badge[data-estopped=false]", timeout=10_000)
             page.click("#estop")
             assert wait_for(lambda: state().estopped, 10.0), bridge.output()  # type: ignore[union-attr]
+            # Our copy of the EStop and the bridge's answer reach this test by different routes.
+            assert wait_for(lambda: len(estops) > 0, 5.0), "the console's EStop never arrived"
             [sent] = estops.drain()
             assert sent.header.source == "console"
             clicked_ns = int(page.evaluate("window.hpLastSentMs")) * 1_000_000
