@@ -214,7 +214,7 @@ class ConsoleServer:
             if client.has_token:
                 return {**ack, "ok": True}
             return {**ack, "ok": False, "error": "unknown page token: reload the page"}
-        if kind not in TOKEN_FREE and not client.has_token:
+        if not client.has_token and not (isinstance(kind, str) and kind in TOKEN_FREE):
             log.warning("refused %.40r from a connection without a page token", kind)
             return {**ack, "ok": False, "error": f"{kind} refused: no page token (reload the page)"}
         try:

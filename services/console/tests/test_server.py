@@ -186,6 +186,7 @@ def test_a_reset_needs_the_page_token_and_names_the_latch(console: Console) -> N
         ack = command(ws, reset)
         assert ack["ok"] is False and "token" in ack["error"]
         assert command(ws, {"type": "hello", "token": "guessed"})["ok"] is False
+        assert command(ws, {"type": ["reset"]})["ok"] is False  # refused, connection kept
         assert command(ws, reset)["ok"] is False
         assert bus.messages(keys.ESTOP_RESET) == []
         assert command(ws, {"type": "hello", "token": page_token(svc.url)})["ok"] is True
