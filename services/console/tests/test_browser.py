@@ -22,7 +22,7 @@ from console_session import frame_messages, health, safety
 
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import SafetyState, keys, now_ns
+from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns
 
 pytestmark = pytest.mark.integration
 sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright (test extra)")
@@ -119,6 +119,18 @@ def open_page(browser: Any, url: str) -> Any:
     return page
 
 
+def publish_until(bus: ZenohBus, page: Any, stages: Any, shown: str) -> None:
+    """Publish ``stages()`` (fresh stamps each time) until the page shows ``shown`` (a JS
+    expression): the console's subscription may not have reached the router yet."""
+
+    def sent_and_shown() -> bool:
+        for topic, msg, params in stages():
+            bus.publish(topic, msg, **params)
+        return bool(page.evaluate(shown))
+
+    assert wait_for(sent_and_shown, 15.0, period_s=0.2), f"page never showed: {shown}"
+
+
 class Session:
     """Replays the scripted pipeline at 20 Hz on the bus, as live services would."""
 
@@ -201,8 +213,16 @@ def test_reset_asks_first_and_cancel_sends_nothing(
     with ZenohBus(peer_settings(endpoint, robot)) as bus:
         resets = bus.events(keys.ESTOP_RESET)
         page = open_page(browser, console)
+        publish_until(
+            bus,
+            page,
+            lambda: [safety(now_ns(), estopped=True, latch_id="L42")],
+            "document.getElementById('safety-badge').dataset.estopped === 'true'",
+        )
+        page.wait_for_selector("body[data-token=ok]")  # the page showed its token
         page.click("#reset")
         assert page.is_visible("#reset-dialog")
+        assert page.inner_text("#reset-latch") == "L42"  # the latch on screen is named
         page.click("#reset-cancel")
         assert not page.is_visible("#reset-dialog")
         page.click("#reset")
@@ -210,6 +230,61 @@ def test_reset_asks_first_and_cancel_sends_nothing(
         assert wait_for(lambda: len(resets) > 0, 10.0), "confirmed reset never arrived"
         [reset] = resets.drain()
         assert reset.confirm is True  # and the cancelled one was never sent
+        assert reset.latch_id == "L42"
+
+
+def test_page_turns_red_when_control_is_blocked(
+    loopback: tuple[str, str], console: str, browser: Any
+) -> None:
+    endpoint, robot = loopback
+    [mode] = [m for t, m, _ in frame_messages(0, now_ns()) if t is keys.MODE_STATE]
+    assert isinstance(mode, ModeState)
+
+    def modes(blocked: str, status: HealthStatus) -> list[Any]:
+        stamp = mode.header.model_copy(update={"stamp_ns": now_ns()})
+        msg = mode.model_copy(update={"blocked": blocked, "header": stamp})
+        return [(keys.MODE_STATE, msg, {}), health("modes", now_ns(), status)]
+
+    badge = "document.getElementById('control-badge')"
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        bus.declare_token(keys.alive_key(robot, "modes"))
+        page = open_page(browser, console)
+        publish_until(
+            bus,
+            page,
+            lambda: modes("landmarks 9 Hz < 15 Hz", HealthStatus.OK),
+            f"!{badge}.hidden && {badge}.textContent === 'cannot drive: landmarks 9 Hz < 15 Hz'",
+        )
+        assert page.is_visible("#control-badge")
+        assert page.inner_text("#mode-blocked") == "landmarks 9 Hz < 15 Hz"
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / "console-blocked.png"))
+        publish_until(
+            bus, page, lambda: modes("", HealthStatus.DEGRADED),
+            f"!{badge}.hidden && {badge}.textContent.startsWith('modes degraded')",
+        )  # fmt: skip
+        publish_until(bus, page, lambda: modes("", HealthStatus.OK), f"{badge}.hidden")
+        assert page.get_attribute("#control-badge", "data-blocked") == "false"
+
+
+def test_bus_text_is_shown_as_text_not_markup(
+    loopback: tuple[str, str], console: str, browser: Any
+) -> None:
+    """Markup in a message must never run in the page: a script there would hold its token."""
+    endpoint, robot = loopback
+    evil = '<img id="injected" src="x" onerror="window.hpInjected = 1">'
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        page = open_page(browser, console)
+
+        def stages() -> list[Any]:
+            [(topic, msg, params)] = [safety(now_ns())]
+            return [(topic, msg.model_copy(update={"reason": evil}), params)]
+
+        publish_until(
+            bus, page, stages, "document.getElementById('safety').textContent.includes('<img')"
+        )
+        assert page.query_selector("#injected") is None
+        assert page.evaluate("window.hpInjected") is None
 
 
 @pytest.mark.skipif(not HAVE_BRIDGE, reason="hyperpalm_servo_bridge is not installed")
@@ -226,6 +301,7 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             states = bus.latest(keys.SAFETY_STATE)
             history = bus.events(keys.SAFETY_STATE, maxlen=10_000)
             estops = bus.events(keys.ESTOP)
+            resets = bus.events(keys.ESTOP_RESET)
 
             def state() -> SafetyState | None:
                 return states.peek()
@@ -236,6 +312,8 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             page.wait_for_selector("#safety-badge[data-estopped=false]", timeout=10_000)
             page.click("#estop")
             assert wait_for(lambda: state().estopped, 10.0), bridge.output()  # type: ignore[union-attr]
+            # Our copy of the EStop and the bridge's answer reach this test by different routes.
+            assert wait_for(lambda: len(estops) > 0, 5.0), "the console's EStop never arrived"
             [sent] = estops.drain()
             assert sent.header.source == "console"
             clicked_ns = int(page.evaluate("window.hpLastSentMs")) * 1_000_000
@@ -250,10 +328,12 @@ def test_estop_click_puts_the_servo_bridge_into_estop(
             assert page.inner_text("#safety-badge") == "E-STOPPED"
             ARTIFACTS.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(ARTIFACTS / "console-estop.png"), full_page=True)
-            # A confirmed reset clears it again.
+            # A confirmed reset clears it again, naming the latch the bridge reported.
             page.click("#reset")
             page.click("#reset-confirm")
             assert wait_for(lambda: not state().estopped, 10.0), bridge.output()  # type: ignore[union-attr]
+            assert wait_for(lambda: len(resets) > 0, 5.0), "the console's reset never arrived"
+            assert resets.drain()[0].latch_id == latched.latch_id
     finally:
         bridge.stop()
 

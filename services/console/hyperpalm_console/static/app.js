@@ -6,18 +6,23 @@ const HAND_EDGES = [[0,1],[1,2],[2,3],[3,4],[0,5],[5,6],[6,7],[7,8],[5,9],[9,10]
   [9,13],[13,14],[14,15],[15,16],[13,17],[0,17],[17,18],[18,19],[19,20]];
 const LEG_COLOURS = { fl: "#4c9aff", fr: "#ff7b72", rl: "#7ee787", rr: "#e3b341" };
 
+// This page's own token (the server puts a fresh one in every page it serves). The first
+// message on each connection shows it; without it the server takes nothing but an e-stop.
+const TOKEN = document.querySelector('meta[name="hp-token"]').content;
 let ws = null;
 let state = null;
 let overlay = null;  // landmarks of the hand frame on screen
 let nextId = 1;
 let view = { yaw: -0.7, pitch: 0.45 };  // legs camera, rad
+let resetLatch = "";  // the latch shown when the reset dialog opened: the one the operator clears
 
 const fmt = (v, d = 2) => (v === null || v === undefined || Number.isNaN(v)) ? "–" : Number(v).toFixed(d);
 const deg = (rad) => rad * 180 / Math.PI;
 
 function setText(id, text) { const el = $(id); if (el.textContent !== String(text)) el.textContent = text; }
+// Values are text from the bus, never markup: a script injected there would hold the token.
 function kvTable(id, rows) {
-  $(id).innerHTML = rows.map(([k, v]) => `<tr><th>${k}</th><td>${v}</td></tr>`).join("");
+  $(id).innerHTML = rows.map(([k, v]) => `<tr><th>${k}</th><td>${escapeHtml(v)}</td></tr>`).join("");
 }
 
 // --- connection -------------------------------------------------------------------------
@@ -25,7 +30,7 @@ function connect() {
   const proto = location.protocol === "https:" ? "wss:" : "ws:";
   ws = new WebSocket(`${proto}//${location.host}/ws`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => setConn("live", "ok");
+  ws.onopen = () => { ws.send(JSON.stringify({ type: "hello", token: TOKEN })); setConn("live", "ok"); };
   ws.onclose = () => { setConn("disconnected: e-stop from this page is unavailable", "bad"); setTimeout(connect, 1000); };
   ws.onmessage = (ev) => {
     if (typeof ev.data === "string") {
@@ -58,6 +63,12 @@ function send(cmd) {
 }
 
 function onAck(msg) {
+  if (msg.command === "hello") {
+    // A page from before a console restart: its token is unknown; E-STOP still works.
+    if (!msg.ok) setText("command-status", "RESET unavailable: reload the page (E-STOP works)");
+    document.body.dataset.token = msg.ok ? "ok" : "refused";
+    return;
+  }
   const t = new Date().toLocaleTimeString();
   setText("command-status", msg.ok ? `${msg.command} delivered ${t}` : `${msg.command} failed: ${msg.error}`);
 }
@@ -138,7 +149,7 @@ function render() {
   setText("gesture-hand", g ? (g.hand_present ? "present" : "absent") : "–");
   $("gesture-conf-bar").style.width = g ? `${g.confidence * 100}%` : "0";
   $("gesture-probs").innerHTML = g ? Object.entries(g.probabilities).map(([k, p]) =>
-    `<tr><td>${k}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
+    `<tr><td>${escapeHtml(k)}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
   staleClass("gesture-label", "gesture");
 
   const m = v.mode;
@@ -150,6 +161,8 @@ function render() {
   setText("mode-last", m ? m.last_gesture : "–");
   setText("mode-transitions", m ? m.transitions : "–");
   setText("mode-reason", m ? (m.reason || "–") : "–");
+  setText("mode-blocked", m ? (m.blocked || "–") : "–");
+  renderControl(m, state.services);
 
   const p = v.hand_pose;
   setText("hand-pose-valid", p ? (p.valid ? `valid · ${p.method}${p.has_depth ? " · depth" : ""}` : "no pose") : "");
@@ -177,6 +190,20 @@ function render() {
   renderServices(state.services);
 }
 
+// Red when the operator cannot (or should not) drive: the modes service says why an Open
+// would not engage, or its own health is not ok.
+function renderControl(m, services) {
+  const modes = services.find((s) => s.service === "modes");
+  const why = [];
+  if (m && m.blocked) why.push(`cannot drive: ${m.blocked}`);
+  if (modes && modes.status !== "ok") why.push(`modes ${modes.status}${modes.detail ? `: ${modes.detail}` : ""}`);
+  const badge = $("control-badge");
+  badge.hidden = why.length === 0;
+  badge.dataset.blocked = String(why.length > 0);
+  setText("control-badge", why.join(" · "));
+  $("mode-panel").classList.toggle("unsafe", why.length > 0);
+}
+
 function renderSafety(s) {
   const badge = $("safety-badge");
   const stale = state.ages_ms.safety === undefined || state.ages_ms.safety > state.stale_s * 1000;
@@ -188,7 +215,8 @@ function renderSafety(s) {
   if (s && stale) badge.textContent += " · stale";
   kvTable("safety", s ? [
     ["e-stopped", String(s.estopped)], ["torque", s.torque_enabled ? "on" : "off"],
-    ["layer", s.layer], ["reason", s.reason || "–"], ["lease", s.lease_holder || "–"],
+    ["layer", s.layer], ["reason", s.reason || "–"], ["latch", s.latch_id || "–"],
+    ["lease", s.lease_holder || "–"],
     ["rejected / clamped", `${s.rejected} / ${s.clamped}`],
   ] : []);
 }
@@ -285,7 +313,7 @@ function renderLatency(lat) {
 
 function renderServices(rows) {
   $("services").innerHTML = "<tr><th>service</th><th>status</th><th>loop Hz</th><th>CPU s</th><th>RSS MB</th><th>malformed</th><th>detail</th></tr>" +
-    rows.map((s) => `<tr data-service="${s.service}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${s.service}</td><td>${s.status}</td>` +
+    rows.map((s) => `<tr data-service="${escapeHtml(s.service)}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${escapeHtml(s.service)}</td><td>${s.status}</td>` +
       `<td>${fmt(s.tick_hz, 1)}</td><td>${fmt(s.cpu_s, 1)}</td><td>${fmt(s.rss_mb, 0)}</td><td>${s.malformed}</td><td class="muted">${escapeHtml(s.detail)}</td></tr>`).join("");
 }
 
@@ -296,11 +324,18 @@ function escapeHtml(s) {
 // --- buttons ----------------------------------------------------------------------------
 function estop() { send({ type: "estop", reason: "operator console button" }); }
 $("estop").addEventListener("click", estop);
-$("reset").addEventListener("click", () => { $("reset-dialog").hidden = false; $("reset-cancel").focus(); });
+$("reset").addEventListener("click", () => {
+  // The reset names this latch even if another e-stop latches before "Yes": the bridge then
+  // refuses it, since the operator confirmed clearing the one on screen, not the new one.
+  resetLatch = (state && state.values.safety && state.values.safety.latch_id) || "";
+  setText("reset-latch", resetLatch || "none shown");
+  $("reset-dialog").hidden = false;
+  $("reset-cancel").focus();
+});
 $("reset-cancel").addEventListener("click", () => { $("reset-dialog").hidden = true; });
 $("reset-confirm").addEventListener("click", () => {
   $("reset-dialog").hidden = true;
-  send({ type: "reset", confirm: true, reason: "operator confirmed reset on the console" });
+  send({ type: "reset", confirm: true, latch_id: resetLatch, reason: "operator confirmed reset on the console" });
 });
 document.addEventListener("keydown", (ev) => {
   if (ev.code === "Space" && $("reset-dialog").hidden) { ev.preventDefault(); estop(); }
