@@ -22,8 +22,10 @@ from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import DecodeError, Header, Message, decode, keys
 from hyperpalm_schemas.control import BodyCommand, ControlMode, ModePhase, ModeState
 from hyperpalm_schemas.hand import GestureLabel
+from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.keys import Topic
 from hyperpalm_schemas.robot import JOINT_NAMES, EStop, EStopReset, JointTargets
+from hyperpalm_schemas.samples import examples
 
 
 @dataclass
@@ -116,7 +118,7 @@ def secure_loopback(base: Path, robot: str = "hp1") -> Iterator[LoopbackLink]:
 
 
 def sample_message(topic: Topic[Any], source: str) -> Message:
-    """A valid message on a control topic or the e-stop, stamped with ``source``."""
+    """A valid message on ``topic``, stamped (and for control keys, signed) with ``source``."""
     header = Header.make(source, 0)
     build: dict[Topic[Any], Callable[[], Message]] = {
         keys.BODY_COMMAND: lambda: BodyCommand(header=header, ttl_ms=300, vx_mps=0.3),
@@ -132,8 +134,12 @@ def sample_message(topic: Topic[Any], source: str) -> Message:
             last_gesture=GestureLabel.OPEN,
         ),
         keys.ESTOP: lambda: EStop(header=header, reason=source),
+        keys.HEALTH: lambda: Health(header=header, service=source, status=HealthStatus.OK),
     }
-    return build[topic]()
+    if topic in build:
+        return build[topic]()
+    example = next(m for m in examples() if isinstance(m, topic.message))
+    return example.model_copy(update={"header": header})
 
 
 def send_routed(
