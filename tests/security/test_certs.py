@@ -13,8 +13,9 @@ from cryptography import x509
 from cryptography.exceptions import InvalidSignature
 
 from hyperpalm_runtime.cli import main
+from hyperpalm_runtime.launcher import SERVICES
 from hyperpalm_runtime.security.certs import common_name, write_cert_set
-from hyperpalm_runtime.security.link_config import control_keys
+from hyperpalm_runtime.security.link_config import access_control, control_keys
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import zenoh_config
 from hyperpalm_schemas import keys
@@ -102,6 +103,30 @@ def test_robot_acl_names_the_operator_and_the_control_keys(certs_dir: Path) -> N
     assert keys.ESTOP.key("dog7") in text
     assert keys.BODY_COMMAND.key("dog7") in control_keys("dog7")
     assert keys.ESTOP.key("dog7") not in control_keys("dog7")
+
+
+def test_robot_acl_sends_other_certificates_no_operator_key() -> None:
+    """Whatever is added to the key table, a watcher's egress never covers an operator key."""
+    robot = "dog7"
+    acl = access_control(robot, "alice")
+    to_watchers = [
+        zenoh.KeyExpr(expr)
+        for rule in acl["rules"]
+        if rule["id"] != "trusted" and "egress" in rule["flows"]
+        for expr in rule["key_exprs"]
+        if not {"put", "delete", "reply", "liveliness_token"}.isdisjoint(rule["messages"])
+    ]
+    operator_services = [s.name for s in SERVICES if s.side == "operator"]
+    operator_keys = [
+        *(t.pattern(robot) for t in keys.TOPICS if t.side == "operator" and not t.params),
+        *(keys.HEALTH.key(robot, service=s) for s in operator_services),
+        *(keys.alive_key(robot, s) for s in operator_services),
+        keys.modes_query_key(robot),
+    ]
+    assert to_watchers
+    for key in operator_keys:
+        assert not any(zenoh.KeyExpr(key).intersects(e) for e in to_watchers), key
+    assert keys.JOINT_STATES.key(robot) in {str(e) for e in to_watchers}
 
 
 def test_operator_dials_the_robot_host_over_tls(certs_dir: Path) -> None:

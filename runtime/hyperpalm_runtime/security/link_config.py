@@ -2,7 +2,8 @@
 
 The robot runs a router that listens on a TLS endpoint for the operator PC and on plain TCP
 loopback for its own services. Its access control lets only the operator's certificate
-publish control keys; any certificate from the link CA may publish the e-stop and subscribe.
+publish control keys and receive the operator side's keys (hand camera, hand, modes); any
+other certificate from the link CA may publish the e-stop and watch robot telemetry.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hyperpalm_runtime.launcher import SERVICES
 from hyperpalm_schemas import keys
 
 LINK_PORT = 7448
@@ -55,33 +57,44 @@ def robot_keys(robot: str) -> str:
     return f"{keys.ROOT}/{keys.check_chunk(robot)}/**"
 
 
+def robot_services() -> tuple[str, ...]:
+    """Names of the services that run on the robot, from the launcher's table."""
+    return tuple(s.name for s in SERVICES if s.side == "robot")
+
+
+def telemetry_keys(robot: str) -> list[str]:
+    """What a link peer other than the operator may receive: the robot side's topics and the
+    health of robot-side services; never the operator's camera, hand, modes or commands."""
+    topics = [t.pattern(robot) for t in keys.TOPICS if t.side == "robot"]
+    return topics + [keys.HEALTH.key(robot, service=s) for s in robot_services()]
+
+
+def alive_keys(robot: str) -> list[str]:
+    """Liveliness tokens a link peer other than the operator may see: robot-side services."""
+    return [keys.alive_key(robot, s) for s in robot_services()]
+
+
 def access_control(robot: str, operator_cn: str) -> dict[str, Any]:
     """The robot router's ACL. Deny by default; allow rules only, since deny beats allow."""
     rules = [
         # Loopback services on the robot and the operator identity are fully trusted.
         _rule("trusted", ALL_MESSAGES, ["ingress", "egress"], ["**"]),
-        # Anyone with a link certificate may watch: declare interest, query, read liveliness.
+        # Anyone with a link certificate may declare interest in the whole robot tree: a
+        # declaration passes only if a rule's key expression includes it, so narrower rules
+        # would refuse `hyperpalm/<robot>/**` outright. What flows back is filtered per key.
+        # No queries: `modes/query` answers with the operator's mode state.
         _rule(
             "observe",
-            ("declare_subscriber", "query", "liveliness_query", "declare_liveliness_subscriber"),
+            ("declare_subscriber", "liveliness_query", "declare_liveliness_subscriber"),
             ["ingress"],
             [robot_keys(robot)],
         ),
-        # What the robot sends out to link peers (telemetry, replies, interest declarations
-        # that let the peer's e-stop find its subscribers).
-        _rule(
-            "deliver",
-            (
-                "put",
-                "delete",
-                "reply",
-                "declare_subscriber",
-                "declare_queryable",
-                "liveliness_token",
-            ),
-            ["egress"],
-            ["**"],
-        ),
+        # What the robot sends out to a link peer other than the operator: robot telemetry
+        # only, so the operator's hand camera and gestures never reach a watcher.
+        _rule("telemetry", ("put", "delete"), ["egress"], telemetry_keys(robot)),
+        _rule("alive", ("liveliness_token",), ["egress"], alive_keys(robot)),
+        # Subscriber declarations, so the peer's e-stop publisher finds the servo bridge.
+        _rule("routes", ("declare_subscriber",), ["egress"], [robot_keys(robot)]),
         _rule("estop", ("put",), ["ingress"], [keys.ESTOP.key(robot)]),
     ]
     subjects = [
@@ -90,9 +103,15 @@ def access_control(robot: str, operator_cn: str) -> dict[str, Any]:
         {"id": "operator", "cert_common_names": [operator_cn], "link_protocols": ["tls"]},
         {"id": "linked", "link_protocols": ["tls"]},
     ]
+    # The operator's link matches "operator" and "linked"; zenoh allows a message when any
+    # subject of the link allows it, so the narrow "linked" rules never limit the operator.
     policies = [
         {"id": "trusted", "rules": ["trusted"], "subjects": ["local", "operator"]},
-        {"id": "linked", "rules": ["observe", "deliver", "estop"], "subjects": ["linked"]},
+        {
+            "id": "linked",
+            "rules": ["observe", "telemetry", "alive", "routes", "estop"],
+            "subjects": ["linked"],
+        },
     ]
     return {
         "enabled": True,
