@@ -131,12 +131,18 @@ def test_collector_records_headers_of_real_payloads() -> None:
 
 @pytest.mark.integration
 @pytest.mark.slow
-def test_short_bench_reports_every_stage_with_finite_numbers() -> None:
+def test_short_bench_reports_every_stage_with_finite_numbers(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     from hyperpalm_runtime.bench import run_bench
 
-    # 30 s covers one loop of the 21 s demo session, so the modes and robot stages see an
-    # active phase whatever the phase of the session when recording starts.
-    report = run_bench(duration_s=30.0, fps=30.0, warmup_s=3.0, floor_s=5.0)
+    # The test checks the report's shape; the interlock's rate and latency bounds would keep
+    # modes from driving at all on a loaded machine, leaving the robot stages empty.
+    monkeypatch.setenv("HYPERPALM_MODES_MIN_INPUT_HZ", "4")
+    monkeypatch.setenv("HYPERPALM_MODES_MAX_LATENCY_MS", "600")
+    # 45 s covers two loops of the 21 s demo session: the first Open may come before the
+    # robot has stood up, and the interlock then waits for the next loop's Open edge.
+    report = run_bench(duration_s=45.0, fps=30.0, warmup_s=3.0, floor_s=5.0)
     assert not report["dead_services"], report["log"]
     floor = report["floor"]
     assert floor["n"] >= 100, "the relay chain delivered frames at the camera's rate"

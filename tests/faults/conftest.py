@@ -13,7 +13,15 @@ sys.path.insert(0, str(Path(__file__).parent))  # rig, proxy, scenarios: plain m
 from rig import Commander, Rig, rig
 
 ROBOT_ENV = {"HYPERPALM_SERVO_BRIDGE_DRIVER": "sim"}
-PIPELINE_ENV = {"HYPERPALM_SERVO_BRIDGE_DRIVER": "sim", "HYPERPALM_CAMERA_DRIVER": "demo"}
+PIPELINE_ENV = {
+    "HYPERPALM_SERVO_BRIDGE_DRIVER": "sim",
+    "HYPERPALM_CAMERA_DRIVER": "demo",
+    # These tests inject faults, not a slow machine: on a loaded 2-core CI box the demo
+    # pipeline can run under the interlock's 15 Hz / 150 ms, which would refuse every engage
+    # (services/modes/tests/test_interlock.py covers that refusal itself).
+    "HYPERPALM_MODES_MIN_INPUT_HZ": "4",
+    "HYPERPALM_MODES_MAX_LATENCY_MS": "600",
+}
 
 
 @pytest.fixture(scope="module")

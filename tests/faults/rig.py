@@ -28,7 +28,15 @@ from hyperpalm_runtime.launcher import BY_NAME, Launcher, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import BodyCommand, DecodeError, Header, Message, decode, keys
+from hyperpalm_schemas import (
+    BodyCommand,
+    DecodeError,
+    Header,
+    Message,
+    SafetyState,
+    decode,
+    keys,
+)
 
 ROBOT = "hp1"
 OPERATOR_SIDE = ("camera", "gesture", "pose", "modes")
@@ -76,26 +84,58 @@ class Recorder:
 
 
 class Commander:
-    """Stands in for the modes service: BodyCommands at 50 Hz, TTL 200 ms (the modes defaults)."""
+    """Stands in for the modes service: BodyCommands at 50 Hz, TTL 200 ms (the modes defaults),
+    behind the same interlock: stops while the robot is not ready, and after any interruption
+    (e-stop, torque off, sit, ramp) stops for ``reengage_s`` once it is ready again, as an
+    operator re-opening the hand would, before driving again."""
 
-    def __init__(self, bus: ZenohBus, vx_mps: float = 0.15, ttl_ms: int = 200) -> None:
-        self.bus, self.vx, self.ttl_ms = bus, vx_mps, ttl_ms
+    def __init__(
+        self, bus: ZenohBus, vx_mps: float = 0.15, ttl_ms: int = 200, reengage_s: float = 0.3
+    ) -> None:
+        self.bus, self.vx, self.ttl_ms, self.reengage_s = bus, vx_mps, ttl_ms, reengage_s
         self.stop_cmd = False
         self.running = threading.Event()
         self._quit = threading.Event()
         self.seq = 0
+        self._lock = threading.Lock()
+        self._state: SafetyState | None = None
+        self._state_at = 0.0
+        self._ready_since: float | None = None
+        self.reengaged = 0
+        """How many times it waited for the robot to be ready again and re-engaged."""
+        bus.subscribe_raw(keys.SAFETY_STATE.pattern(ROBOT), self._on_state)
         self._thread = threading.Thread(target=self._loop, daemon=True)
         self._thread.start()
+
+    def _on_state(self, _key: str, payload: bytes) -> None:
+        try:
+            state = decode(payload, SafetyState)
+        except DecodeError:
+            return
+        with self._lock:
+            self._state, self._state_at = state, time.monotonic()
+            if not state.ready:
+                self._ready_since = None
+            elif self._ready_since is None:
+                self._ready_since = time.monotonic()
+                self.reengaged += 1
+
+    def may_drive(self) -> bool:
+        with self._lock:
+            fresh = time.monotonic() - self._state_at < 2.0
+            since = self._ready_since
+        return fresh and since is not None and time.monotonic() - since >= self.reengage_s
 
     def _loop(self) -> None:
         while not self._quit.wait(0.02):
             if self.running.is_set():
                 self.seq += 1
+                stop = self.stop_cmd or not self.may_drive()
                 cmd = BodyCommand(
                     header=Header.make("fault-commander", self.seq),
                     ttl_ms=self.ttl_ms,
-                    stop=self.stop_cmd,
-                    vx_mps=0.0 if self.stop_cmd else self.vx,
+                    stop=stop,
+                    vx_mps=0.0 if stop else self.vx,
                 )
                 self.bus.publish(keys.BODY_COMMAND, cmd)
 

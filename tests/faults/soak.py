@@ -127,9 +127,10 @@ def estop_cycle(s: Soak, r, n: int) -> None:  # type: ignore[no-untyped-def]
         s.latch_ms.append((first.header.stamp_ns - t0) / 1e6)
     time.sleep(1.0)
     t1 = time.time_ns()
-    bus.publish(
-        keys.ESTOP_RESET, EStopReset(header=Header.make("soak", n), confirm=True, reason="soak")
-    )
+    last = r.safety.last(keys.SAFETY_STATE)
+    latch = last[1].latch_id if last is not None else ""
+    reset = EStopReset(header=Header.make("soak", n), confirm=True, reason="soak", latch_id=latch)
+    bus.publish(keys.ESTOP_RESET, reset)
 
     def cleared() -> bool:
         rows: list[tuple[int, SafetyState]] = r.safety.since(keys.SAFETY_STATE, t1)

@@ -128,7 +128,12 @@ def test_garbage_reorders_and_replays_on_every_key() -> None:
                 bus.put_raw(keys.ESTOP_RESET.key("hp1"), encode(old))
             time.sleep(1.0)
             assert safety[-1].estopped, "a replayed reset cleared the e-stop"
-            fresh = EStopReset(header=Header.make("op", 2), confirm=True, reason="fresh")
+            fresh = EStopReset(
+                header=Header.make("op", 2),
+                confirm=True,
+                reason="fresh",
+                latch_id=safety[-1].latch_id,
+            )
             bus.publish(keys.ESTOP_RESET, fresh)
             assert wait_for(lambda: not safety[-1].estopped, timeout_s=5), safety[-1]
             assert wait_for(lambda: safety[-1].torque_enabled, timeout_s=10), safety[-1]

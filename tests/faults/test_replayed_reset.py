@@ -50,6 +50,8 @@ def test_a_reset_older_than_the_latch_is_refused_a_fresh_one_is_not() -> None:
     bus.publish(keys.ESTOP_RESET, old_reset)  # replayed: stamped a second before the latch
     run(10)
     assert bus.messages(keys.SAFETY_STATE)[-1].estopped, "a replayed reset cleared the e-stop"
-    bus.publish(keys.ESTOP_RESET, EStopReset(header=header(now), confirm=True, reason="fresh"))
+    latch = bus.messages(keys.SAFETY_STATE)[-1].latch_id
+    fresh = EStopReset(header=header(now), confirm=True, reason="fresh", latch_id=latch)
+    bus.publish(keys.ESTOP_RESET, fresh)
     run(2)
     assert not bus.messages(keys.SAFETY_STATE)[-1].estopped

@@ -10,7 +10,7 @@ import pytest
 from hyperpalm_runtime.security.loopback import LoopbackLink, send_routed
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import keys
+from hyperpalm_schemas import EStopReset, Header, keys
 
 service = pytest.importorskip("hyperpalm_servo_bridge.service")
 settings_mod = pytest.importorskip("hyperpalm_servo_bridge.settings")
@@ -45,6 +45,14 @@ def _run(svc: object, until: Callable[[], bool], seconds: float) -> bool:
     return until()
 
 
+def _reset(bus: ZenohBus, latch_id: str, chain: object) -> bool:
+    """Send a confirmed reset naming ``latch_id`` (again each call: the first put after open
+    can be lost); whether the latch is clear."""
+    header = Header.make("reset-sender", 1)
+    bus.publish(keys.ESTOP_RESET, EStopReset(header=header, confirm=True, latch_id=latch_id))
+    return not chain.estopped  # type: ignore[attr-defined]
+
+
 def test_unauthorised_reset_never_clears_the_latch(link: LoopbackLink, bridge: object) -> None:
     chain = bridge.chain  # type: ignore[attr-defined]
     observer = link.open_bus(link.peer_config("observer"))
@@ -54,13 +62,12 @@ def test_unauthorised_reset_never_clears_the_latch(link: LoopbackLink, bridge: o
         send_routed(observer, (keys.ESTOP,), "observer")
         assert _run(bridge, lambda: chain.estopped, TIMEOUT_S)
 
-        send_routed(observer, (keys.ESTOP_RESET,), "observer")
-        assert not _run(bridge, lambda: not chain.estopped, SETTLE_S)
+        # Even naming the right latch, the observer's reset never reaches the bridge: the ACL.
+        assert not _run(bridge, lambda: _reset(observer, chain.latch_id, chain), SETTLE_S)
         # the observer still sees the robot's safety telemetry, latched
         assert _run(bridge, lambda: any(s.estopped for s in safety.drain()), TIMEOUT_S)
 
-        send_routed(operator, (keys.ESTOP_RESET,), "operator")
-        assert _run(bridge, lambda: not chain.estopped, TIMEOUT_S)
+        assert _run(bridge, lambda: _reset(operator, chain.latch_id, chain), TIMEOUT_S)
     finally:
         observer.close()
         operator.close()
