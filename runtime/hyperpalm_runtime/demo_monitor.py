@@ -65,6 +65,7 @@ class DemoMonitor:
         parts = [
             f"gesture={g.label if g else '-'}({g.confidence:.2f})" if g else "gesture=-",
             f"mode={m.mode}/{m.phase}" if m else "mode=-",
+            *([f"cannot engage: {m.blocked}"] if m and m.blocked else []),
             _hand(p),
             f"safety={s.layer}{' ESTOP' if s.estopped else ''}" if s else "safety=-",
             "msgs=" + ",".join(f"{k.split('/')[-1]}:{v}" for k, v in sorted(self.counts.items())),

@@ -27,7 +27,7 @@ def test_an_estop_stops_driving_and_its_reset_never_restarts_under_a_hand_held_o
     assert any(moving(c) for c in rig.take())
     rig.report(SafetyLayer.ESTOP)
     rig.hold(L.OPEN, 3, pos=(0.0, 0.0, 0.35))
-    assert rig.phase is ModePhase.ARMED and "robot not ready" in rig.svc._reason
+    assert rig.phase is ModePhase.ARMED and "robot not ready" in rig.svc.clutch.reason
     # Reset, the ramp, ready again: the operator's hand stayed open all along.
     for layer in (SafetyLayer.TORQUE_OFF, SafetyLayer.STARTUP_RAMP, SafetyLayer.NONE):
         rig.report(layer)
@@ -49,7 +49,7 @@ def test_no_engage_while_the_robot_is_estopped_ramping_or_held() -> None:
         rig.hold(L.ONE, 3)
         rig.hold(L.OPEN, 5)
         assert rig.phase is ModePhase.ARMED, layer
-        assert "Open ignored" in rig.svc._reason or rig.svc._reason.endswith("armed")
+        assert "Open ignored" in rig.svc.clutch.reason or rig.svc.clutch.reason.endswith("armed")
         assert rig.states()[-1].blocked
 
 
@@ -58,7 +58,7 @@ def test_a_silent_robot_stops_driving() -> None:
     rig.engage(L.ONE)
     rig.report(None)
     rig.hold(L.OPEN, 40)  # 1.6 s with no safety state
-    assert rig.phase is ModePhase.ARMED and "silent" in rig.svc._reason
+    assert rig.phase is ModePhase.ARMED and "silent" in rig.svc.clutch.reason
 
 
 def test_slow_landmarks_refuse_engaging_stop_driving_and_degrade_health() -> None:
@@ -77,7 +77,7 @@ def test_slow_landmarks_refuse_engaging_stop_driving_and_degrade_health() -> Non
     rig.hold(L.OPEN, 2, ticks=6)  # one slow stretch shorter than the grace: keeps driving
     assert rig.phase is ModePhase.ACTIVE
     rig.hold(L.OPEN, 6, ticks=6)
-    assert rig.phase is ModePhase.ARMED and "landmarks" in rig.svc._reason
+    assert rig.phase is ModePhase.ARMED and "landmarks" in rig.svc.clutch.reason
 
 
 def test_late_frames_refuse_engaging() -> None:

@@ -145,7 +145,7 @@ def test_commands_never_exceed_limits(session: list[F], kw: dict[str, Any]) -> N
 def test_no_jump_at_engage_or_ever(session: list[F], kw: dict[str, Any]) -> None:
     rig = Rig.make(**kw)
     dt = TICK_NS / 1e9
-    rate = rig.svc.mapper.slew_rates
+    rate = rig.svc.clutch.mapper.slew_rates
     prev = None
     for t in run(rig, session):
         for c in t.cmds:

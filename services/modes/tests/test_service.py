@@ -234,12 +234,12 @@ def test_event_log_records_transitions_and_refusals_once() -> None:
     rig.engage(L.ONE)
     rig.hold(L.TWO, 4)  # refused four times, logged once
     rig.step(L.CLOSE)
-    lines = [e.line() for e in rig.svc.log.entries()]
+    lines = [e.line() for e in rig.svc.clutch.log.entries()]
     assert lines[0].startswith("idle -> armed(linear) on One")
     assert sum("ignored" in ln for ln in lines) == 1
     assert lines[-1].startswith("active(linear) -> armed(linear) on Close [stop]")
     rig.hold(L.THREE, 10)
-    assert len(rig.svc.log.entries()) == 4 and rig.svc.log.total > 4
+    assert len(rig.svc.clutch.log.entries()) == 4 and rig.svc.clutch.log.total > 4
 
 
 def test_armed_without_a_hand_disarms() -> None:
