@@ -57,7 +57,7 @@ def test_two_processes_exchange_every_message_type() -> None:
                     decode(got[key], MESSAGE_TYPES[name]), decode(payload, MESSAGE_TYPES[name])
                 )
             seen = {peek_type(p) for p in got.values()}
-            assert seen == set(MESSAGE_TYPES)
+            assert seen == {type(m).__name__ for _, m in topic_examples()}
             bus.close()
         finally:
             child.terminate()

@@ -117,7 +117,7 @@ BRIDGE = "bridge holds (watchdog 100 ms), sits (1 s), torque off"
 GAIT = "gait command expires (TTL 200 ms), gait stands"
 
 
-def bridge_fault(r: Rig, fault: str, inject, undo, down_s: float = 2.2) -> Row:  # type: ignore[no-untyped-def]
+def bridge_fault(r: Rig, fault: str, inject, undo, down_s: float = 2.2, rec_s: float = 45.0) -> Row:  # type: ignore[no-untyped-def]
     wait_walking(r)
     t0 = inject()
     time.sleep(down_s)
@@ -126,7 +126,7 @@ def bridge_fault(r: Rig, fault: str, inject, undo, down_s: float = 2.2) -> Row: 
     off = layer_after(r, t0, (SafetyLayer.TORQUE_OFF,))
     t1 = time.time_ns()
     undo()
-    rec = recovery_ms(r, t1)
+    rec = recovery_ms(r, t1, rec_s)
     return Row(
         fault,
         BRIDGE,
@@ -163,6 +163,9 @@ def restart_robot_router(r: Rig, down_s: float = 1.5) -> Row:
         lambda: r.kill("router_robot"),
         lambda: r.restart("router_robot"),
         down_s=down_s,
+        # Zenoh's reconnect back-off after a router restart took 5-22 s on a quiet machine, and
+        # longer under load; the robot is safe (seated) meanwhile, so this only bounds the test.
+        rec_s=120.0,
     )
     return row
 

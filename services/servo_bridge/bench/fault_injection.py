@@ -97,22 +97,28 @@ def run(
             procs.append(gait)
             seq = 0
 
-            def walk() -> None:
+            def walk(stop: bool = False) -> None:
                 nonlocal seq
                 seq += 1
-                cmd = BodyCommand(header=Header.make("fault", seq), ttl_ms=300, vx_mps=0.15)
+                vx = 0.0 if stop else 0.15
+                cmd = BodyCommand(
+                    header=Header.make("fault", seq), ttl_ms=300, vx_mps=vx, stop=stop
+                )
                 bus.publish(keys.BODY_COMMAND, cmd)
 
             states: list[SafetyState] = []
 
             def following() -> bool:
-                walk()
+                walk(stop=True)  # as modes does until the robot is ready: the gait arms on it
                 states.extend(safety.drain())
                 moving = (SafetyLayer.NONE, SafetyLayer.RATE_LIMIT, SafetyLayer.CLAMP)
                 return any(s.layer in moving and s.torque_enabled for s in states[-3:])
 
             if not wait_for(following, timeout_s=60.0, period_s=0.05):
                 raise RuntimeError(f"bridge never followed the gait; last states {states[-3:]}")
+            for _ in range(6):  # the operator's fresh intent once the robot is ready
+                walk(stop=True)
+                time.sleep(0.05)
             start = (body.drain() or [None])[-1]
             t_end = time.monotonic() + walk_s
             while time.monotonic() < t_end:
