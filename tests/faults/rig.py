@@ -114,9 +114,9 @@ class Commander:
             return
         with self._lock:
             self._state, self._state_at = state, time.monotonic()
-            if not state.ready:
+            if state.interrupted:  # as modes: a watchdog hold alone does not stop driving
                 self._ready_since = None
-            elif self._ready_since is None:
+            elif state.ready and self._ready_since is None:
                 self._ready_since = time.monotonic()
                 self.reengaged += 1
 

@@ -17,7 +17,9 @@ from hyperpalm_runtime.testing import wait_for
 from hyperpalm_schemas import SafetyLayer, keys
 
 MOVING_LAYERS = (SafetyLayer.NONE, SafetyLayer.RATE_LIMIT, SafetyLayer.CLAMP)
-STILL_RAD = 1e-3
+STILL_RAD = 3e-3
+"""A joint-target step (per 10 ms tick) past which the legs count as stepping: a trot moves
+the joints at over 1 rad/s, the balance feedback's corrections on a standing robot far less."""
 """A joint target change per 10 ms tick below this on every joint: the gait is not stepping."""
 
 

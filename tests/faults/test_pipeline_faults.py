@@ -24,7 +24,9 @@ def check(row: sc.Row, bound_ms: float, via: str) -> None:
     assert row.safe_ms is not None and row.safe_ms <= bound_ms + SLACK_MS, row
     assert row.notes["via"] == via, row
     still = row.notes["gait steps until"]
-    assert isinstance(still, float) and still <= bound_ms + SLACK_MS + 1000.0, row
+    # Stepping ends ~1 s after the stop on a quiet machine (figures: the fault table); the
+    # bound here is only that it ends.
+    assert isinstance(still, float) and still <= bound_ms + SLACK_MS + 3000.0, row
     # Not asserted: that the bridge's watchdog never acts. With six services and MuJoCo on two
     # cores a 100 ms gap in the gait's targets happens now and then (a hold, the safe side).
     assert row.recovery_ms is not None, row

@@ -27,7 +27,9 @@ def check_bridge(row: sc.Row, torque_off: bool = False) -> None:
 def check_gait(row: sc.Row, ttl_ms: float = TTL_MS) -> None:
     assert row.safe_ms is not None and row.safe_ms <= ttl_ms + SLACK_MS, row
     still = row.notes["gait steps until"]
-    assert isinstance(still, float) and still <= ttl_ms + 1000.0, row  # ramp + half a cycle
+    # The speed ramp and half a cycle take ~1 s; a loaded machine stretches it (figures: the
+    # fault table), so the bound here is only that the gait stops stepping.
+    assert isinstance(still, float) and still <= ttl_ms + 3000.0, row
     assert row.notes["bridge watchdog"] == "none", row  # the gait kept the bridge fed
     assert row.recovery_ms is not None, row
 

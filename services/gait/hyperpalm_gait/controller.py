@@ -90,6 +90,11 @@ class GaitController:
         self._stand_s, self._stand_t = max(duration_s, 1e-3), 0.0
 
     @property
+    def last_targets(self) -> np.ndarray | None:
+        """The joint targets of the last step, if any."""
+        return None if self._q is None else self._q.copy()
+
+    @property
     def standing_up(self) -> bool:
         return self._stand_from is not None
 

@@ -96,6 +96,7 @@ class GaitService(Service):
         self.disarmed_because = "starting: waiting for the robot to be ready and a stop command"
         self._start_pending_ns: int | None = None
         """Since when the gait waits for measured joints to stand up from (None: not waiting)."""
+        self._restart_q: np.ndarray | None = None
         self._holder = ""
         """The sender whose command is in force; others wait until it runs out."""
         self.lease_refused = 0
@@ -145,7 +146,10 @@ class GaitService(Service):
         self.armed, self.disarmed_because = False, why
         self._command, self._held_pose = None, np.zeros(6)
         if restart:
+            # Stand up from joints measured after the freeze, or else from the last targets,
+            # which the bridge has been holding: never from joints measured before it.
             self._start_pending_ns, self._joints = now_ns, None
+            self._restart_q = self.controller.last_targets
 
     def _observe_bridge(self, now_ns: int) -> None:
         for state in self._safety.drain():
@@ -212,11 +216,16 @@ class GaitService(Service):
         if self._start_pending_ns is None:
             return True
         waited_ms = (now_ns - self._start_pending_ns) / 1e6
-        if self._joints is None and waited_ms < self.settings.joint_state_wait_ms:
+        fallback = self._restart_q
+        if (
+            self._joints is None
+            and fallback is None
+            and waited_ms < self.settings.joint_state_wait_ms
+        ):
             return False
-        q = None if self._joints is None else np.array(self._joints.positions_rad)
+        q = fallback if self._joints is None else np.array(self._joints.positions_rad)
         self.controller.begin_stand(q, self.settings.stand_up_s)
-        self._start_pending_ns = None
+        self._start_pending_ns, self._restart_q = None, None
         return True
 
     def _measured(self, now_ns: int) -> Measured | None:

@@ -62,10 +62,12 @@ class GaitSettings(HyperpalmSettings):
         "operator PC and robot clocks synced within it (NTP)",
     )
     stall_ms: float = Field(
-        default=250.0,
+        default=1000.0,
         gt=0.0,
         description="a tick this late means the loop was frozen: disarm and stand up again from "
-        "the measured joints",
+        "the measured joints. As long as the bridge's watchdog waits before it sits, so a "
+        "shorter hiccup on a loaded machine only makes the bridge hold, and a stall the bridge "
+        "sits for also stops modes",
     )
     stand_up_s: float = Field(
         default=1.5, gt=0.0, le=10.0, description="blend from the measured joints to the stance"

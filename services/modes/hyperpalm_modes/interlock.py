@@ -3,7 +3,7 @@ whether driving must stop (pure, time passed in).
 
 An Open engages only when all of these hold, and driving stops when one of them fails:
 - the servo bridge reported, recently, that the robot is ready (torque on, following, no
-  e-stop, no watchdog, no ramp);
+  e-stop, no watchdog, no ramp; once driving, only an interruption or silence stops it);
 - the hand was seen not Open since the robot became ready: a new Open edge, so no reset,
   restart or watchdog sit ever resumes motion under a hand that stayed open;
 - the camera-to-command path is fast enough to steer by: landmark frames at ``min_input_hz``
@@ -56,7 +56,7 @@ class Interlock:
     def robot_state(self, now_ns: int, state: SafetyState) -> bool:
         """A safety state from the bridge; True if it interrupts driving (needs a new Open)."""
         self.robot, self._robot_seen_ns = state, now_ns
-        if not state.ready:
+        if state.interrupted:
             self.released = False
         return state.interrupted
 
@@ -104,13 +104,16 @@ class Interlock:
         return recent[len(recent) // 2] if recent else None
 
     # --- decisions ---------------------------------------------------------------------
-    def _robot_problem(self, now_ns: int) -> str:
+    def _robot_problem(self, now_ns: int, engaging: bool) -> str:
+        """Why the robot is unfit: to engage, anything short of ready; to go on driving, an
+        interruption (a watchdog hold while driving is the gait's hiccup, which the bridge
+        rides out; it only keeps a new Open from engaging)."""
         state = self.robot
         if state is None:
             return "no safety state from the robot yet"
         if now_ns - self._robot_seen_ns > self.limits.robot_timeout_s * 1e9:
             return "the robot's safety state is silent"
-        if not state.ready:
+        if not state.ready if engaging else state.interrupted:
             return f"robot not ready ({state.layer.value}): {state.reason}"[:150]
         return ""
 
@@ -136,14 +139,14 @@ class Interlock:
 
     def blocked(self, now_ns: int) -> str:
         """Why an Open may not engage now ('' if it may)."""
-        problem = self._robot_problem(now_ns) or self.unsafe(now_ns)
+        problem = self._robot_problem(now_ns, engaging=True) or self.unsafe(now_ns)
         if problem:
             return problem
         return "" if self.released else "waiting for a new Open (lower the hand or close it first)"
 
     def must_stop(self, now_ns: int) -> str:
         """Why driving must stop now ('' if it may go on)."""
-        problem = self._robot_problem(now_ns) or self._clock_problem()
+        problem = self._robot_problem(now_ns, engaging=False) or self._clock_problem()
         if problem:
             return problem
         slow = self._input_problem(now_ns)

@@ -53,6 +53,17 @@ def test_no_engage_while_the_robot_is_estopped_ramping_or_held() -> None:
         assert rig.states()[-1].blocked
 
 
+def test_a_watchdog_hold_while_driving_keeps_driving_but_an_interruption_stops() -> None:
+    rig = Rig.make()
+    rig.engage(L.ONE)
+    rig.report(SafetyLayer.WATCHDOG_HOLD)  # the gait's loop hiccuped; the bridge holds
+    rig.hold(L.OPEN, 10, pos=(0.0, 0.0, 0.35))
+    assert rig.phase is ModePhase.ACTIVE
+    rig.report(SafetyLayer.WATCHDOG_SIT)
+    rig.hold(L.OPEN, 2, pos=(0.0, 0.0, 0.35))
+    assert rig.phase is ModePhase.ARMED
+
+
 def test_a_silent_robot_stops_driving() -> None:
     rig = Rig.make(robot_timeout_s=1.0)
     rig.engage(L.ONE)

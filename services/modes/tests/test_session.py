@@ -54,7 +54,12 @@ def test_replay_over_zenoh_loopback_gives_the_expected_commands() -> None:
     # A loaded machine may stall a tick or the player: wider input ages and dropout timeouts
     # keep this test about transport (the hand still leaves for 1.3 s at the end).
     settings = ModesSettings(
-        max_age_s=0.5, max_origin_age_s=0.6, hand_lost_timeout_s=0.6, gesture_none_timeout_s=0.6
+        max_age_s=0.5,
+        max_origin_age_s=0.6,
+        hand_lost_timeout_s=0.6,
+        gesture_none_timeout_s=0.6,
+        min_input_hz=4.0,
+        max_latency_ms=600.0,
     )
     with loopback_router() as endpoint:
         svc_bus = ZenohBus(peer_settings(endpoint))
