@@ -1,4 +1,4 @@
-"""The public API: pick an estimator by method name, feed it landmarks and depth."""
+"""The estimator interface: landmarks and depth in, a ``PoseResult`` out."""
 
 from __future__ import annotations
 
@@ -58,18 +58,3 @@ class PoseEstimator(abc.ABC):
 
     def reset(self) -> None:
         """Forget any per-track state (filters, reference palm)."""
-
-
-def create_estimator(method: str = "robust", **options: float | bool) -> PoseEstimator:
-    """The estimator for ``method``: "robust" (default) or "paper"."""
-    from hyperpalm_pose.paper import PaperEstimator
-    from hyperpalm_pose.robust import RobustEstimator, RobustOptions
-
-    if method == "paper":
-        return PaperEstimator()
-    if method == "robust":
-        return RobustEstimator(RobustOptions(**options))
-    raise ValueError(f"unknown pose method {method!r}; choose 'robust' or 'paper'")
-
-
-METHODS = ("robust", "paper")

@@ -15,28 +15,11 @@ from hyperpalm_pose.geometry import (
     palm_normal_sign,
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
+from hyperpalm_pose.registry import register
+from hyperpalm_pose.windows import sample_windows
 
 CLOUD_POINTS = 2000
 """The paper grows a cloud of about 2,000 depth points around the landmarks."""
-
-
-def window_offsets(half: int) -> tuple[np.ndarray, np.ndarray]:
-    r = np.arange(-half, half + 1)
-    du, dv = np.meshgrid(r, r)
-    return du.ravel(), dv.ravel()
-
-
-def sample_windows(
-    depth: np.ndarray, uv: F64, half: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixel columns, rows and depths of a (2 half + 1)² window around each pixel in ``uv``."""
-    h, w = depth.shape
-    du, dv = window_offsets(half)
-    cu = np.rint(uv[:, 0]).astype(np.int64)
-    cv = np.rint(uv[:, 1]).astype(np.int64)
-    uu = np.clip(cu[:, None] + du[None, :], 0, w - 1)
-    vv = np.clip(cv[:, None] + dv[None, :], 0, h - 1)
-    return uu, vv, depth[vv, uu].astype(np.float64)
 
 
 class PaperEstimator(PoseEstimator):
@@ -99,3 +82,9 @@ class PaperEstimator(PoseEstimator):
         rotation = frame_from_axes(ends[1] - ends[0], normal)
         quality = float(valid.mean())
         return PoseResult(position, rotation, quality, True, self.method, {"cloud": len(cloud)})
+
+
+@register("paper")
+def _paper(**options: float | bool) -> PaperEstimator:
+    # The published method has nothing to tune; options are the robust estimator's.
+    return PaperEstimator()

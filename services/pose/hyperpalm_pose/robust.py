@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,8 @@ from hyperpalm_pose.geometry import (
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
 from hyperpalm_pose.palm import palm_samples, patch_depth
-from hyperpalm_pose.paper import sample_windows
+from hyperpalm_pose.registry import register
+from hyperpalm_pose.windows import sample_windows
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
@@ -199,3 +201,8 @@ def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
     rot = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
     return ref @ rot.T + t
+
+
+@register("robust")
+def _robust(**options: Any) -> RobustEstimator:
+    return RobustEstimator(RobustOptions(**options))

@@ -9,8 +9,9 @@ from collections import OrderedDict
 import numpy as np
 
 from hyperpalm_pose.crop import crop_to_hand
-from hyperpalm_pose.estimator import PoseEstimator, PoseResult, create_estimator
+from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.geometry import Intrinsics
+from hyperpalm_pose.registry import create_estimator
 from hyperpalm_pose.settings import PoseSettings
 from hyperpalm_runtime import Bus, RuntimeSettings, Service, run_service
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys

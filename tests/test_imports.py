@@ -1,0 +1,128 @@
+"""No first-party package imports itself in a circle.
+
+A cycle makes import order matter and hides which module is the interface; lazy imports
+inside functions count too, since they only postpone the cycle. Imports under
+``if TYPE_CHECKING:`` do not run and are left out.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SKIP = {".venv", "build", "node_modules", ".git"}
+
+
+def packages() -> list[Path]:
+    """Every top-level ``hyperpalm_*`` package directory of the workspace."""
+    found = []
+    for init in ROOT.rglob("hyperpalm_*/__init__.py"):
+        rel = init.relative_to(ROOT)
+        if SKIP.isdisjoint(rel.parts) and not init.parent.parent.name.startswith("hyperpalm_"):
+            found.append(init.parent)
+    return sorted(found)
+
+
+def module_name(path: Path, package: Path) -> str:
+    parts = path.relative_to(package.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _imports(tree: ast.AST, name: str, is_package: bool) -> list[tuple[str, list[str]]]:
+    """(module, imported names) for every import that runs, relative ones resolved."""
+    out: list[tuple[str, list[str]]] = []
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            for branch in node.orelse:
+                visit(branch)
+            return
+        if isinstance(node, ast.Import):
+            out.extend((alias.name, []) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                here = name.split(".") if is_package else name.split(".")[:-1]
+                up = here[: len(here) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            out.append((base, [alias.name for alias in node.names]))
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(tree)
+    return out
+
+
+def import_graph(package: Path) -> dict[str, set[str]]:
+    """Module -> the modules of the same package it imports."""
+    files = {module_name(p, package): p for p in package.rglob("*.py") if "tests" not in p.parts}
+    graph: dict[str, set[str]] = {m: set() for m in files}
+    for mod, path in files.items():
+        tree = ast.parse(path.read_text(), str(path))
+        for target, names in _imports(tree, mod, path.name == "__init__.py"):
+            # ``from pkg import submodule`` imports the submodule; other names come from pkg.
+            subs = [f"{target}.{n}" for n in names if f"{target}.{n}" in files]
+            for dep in subs or ([target] if target in files else []):
+                if dep != mod:
+                    graph[mod].add(dep)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def strongconnect(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                strongconnect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            strongconnect(v)
+    return found
+
+
+def test_every_package_is_found() -> None:
+    names = {p.name for p in packages()}
+    assert {"hyperpalm_schemas", "hyperpalm_robot", "hyperpalm_pose", "hyperpalm_gait"} <= names
+
+
+def test_the_walker_sees_a_cycle() -> None:
+    graph = {"p.a": {"p.b"}, "p.b": {"p.c"}, "p.c": {"p.a"}, "p.d": {"p.a"}}
+    assert cycles(graph) == [["p.a", "p.b", "p.c"]]
+
+
+@pytest.mark.parametrize("package", packages(), ids=lambda p: p.name)
+def test_no_import_cycle(package: Path) -> None:
+    assert cycles(import_graph(package)) == []
