@@ -22,28 +22,10 @@ from hyperpalm_robot.description import (
     RobotDescription,
     side_sign,
 )
+from hyperpalm_schemas.rotations import axis_rotation, rpy_to_matrix
 
 _REACH_MARGIN = 0.998
 """Keep the knee off full extension: the IK is singular there."""
-
-
-def _rx(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rotation matrix for intrinsic Z-Y-X (yaw, then pitch, then roll) angles."""
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def leg_fk(q: np.ndarray, side: float, robot: RobotDescription = ROBOT) -> np.ndarray:
@@ -52,7 +34,7 @@ def leg_fk(q: np.ndarray, side: float, robot: RobotDescription = ROBOT) -> np.nd
     l1, l2 = robot.upper_length_m, robot.lower_length_m
     x = -l1 * np.sin(q1) - l2 * np.sin(q1 + q2)
     z = -l1 * np.cos(q1) - l2 * np.cos(q1 + q2)
-    return _rx(q0) @ np.array([x, side * robot.abduction_offset_m, z])
+    return axis_rotation(0, q0) @ np.array([x, side * robot.abduction_offset_m, z])
 
 
 def leg_ik(
@@ -133,7 +115,7 @@ def body_ik(
     the body sits at ``translation`` with orientation ``rpy`` in it. Returns the angles and
     whether every leg reached its target.
     """
-    rot = rotation_rpy(*(float(a) for a in rpy))
+    rot = rpy_to_matrix(*(float(a) for a in rpy))
     t = np.asarray(translation, dtype=float)
     hips, sides = _leg_frames(robot)
     feet_body = (np.asarray(feet_stance, dtype=float) - t) @ rot  # rows: R^T (p - t)
@@ -151,7 +133,7 @@ def leg_lengths(
 
     The knee angle follows from it alone, and its speed blows up as it nears full reach.
     """
-    rot = rotation_rpy(*(float(a) for a in rpy))
+    rot = rpy_to_matrix(*(float(a) for a in rpy))
     hips, _ = _leg_frames(robot)
     f = (np.asarray(feet_stance, dtype=float) - np.asarray(translation, dtype=float)) @ rot - hips
     planar_sq = f[:, 1] ** 2 + f[:, 2] ** 2 - robot.abduction_offset_m**2

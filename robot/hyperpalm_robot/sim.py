@@ -15,19 +15,11 @@ import numpy as np
 
 from hyperpalm_robot.description import JOINT_NAMES, ROBOT, RobotDescription
 from hyperpalm_robot.mjcf import build_mjcf
+from hyperpalm_schemas.rotations import quat_to_rpy
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
-
-
-def quat_to_rpy(q_wxyz: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (rad, Z-Y-X) of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = (float(v) for v in q_wxyz)
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.array([roll, pitch, yaw])
 
 
 class RobotSim:
@@ -99,6 +91,7 @@ class RobotSim:
         return self.data.xquat[self._trunk].copy()
 
     def body_rpy(self) -> np.ndarray:
+        """Roll, pitch, yaw (rad) of the trunk, in hyperpalm_schemas.rotations' convention."""
         return quat_to_rpy(self.body_quaternion())
 
     def body_velocity(self) -> np.ndarray:
@@ -142,7 +135,12 @@ class Camera:
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 80) -> bytes:
-    """JPEG bytes of an RGB image, with Pillow (the robot side does not use OpenCV)."""
+    """JPEG bytes of an RGB image (MuJoCo renders RGB), with Pillow.
+
+    One of two JPEG encoders, on purpose: this one serves the robot side, which installs no
+    OpenCV; the operator side's (``hyperpalm_console.video``) encodes BGR camera frames with the
+    OpenCV it already has, and scales them down for the browser.
+    """
     from PIL import Image
 
     buf = io.BytesIO()

@@ -13,9 +13,9 @@ from hyperpalm_robot.kinematics import (
     leg_fk,
     leg_ik,
     nominal_feet,
-    rotation_rpy,
     standing_angles,
 )
+from hyperpalm_schemas.rotations import rpy_to_matrix
 
 LIM = ROBOT.limits
 angle = st.floats
@@ -85,7 +85,7 @@ def test_body_pose_ik_moves_the_body(
     q, ok = body_ik(feet, np.array(shift), np.array(rpy))
     assert ok
     # Feet expressed back in the stance frame through the commanded body pose land where asked.
-    rot = rotation_rpy(*rpy)
+    rot = rpy_to_matrix(*rpy)
     back = (rot @ body_fk(q).T).T + np.array(shift)
     np.testing.assert_allclose(back, feet, atol=1e-9)
 

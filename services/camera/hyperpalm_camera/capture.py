@@ -11,8 +11,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from hyperpalm_camera.drivers.base import CameraDriver
-from hyperpalm_camera.frames import Capture
+from hyperpalm_camera.drivers.base import CameraDriver, Capture
 
 log = logging.getLogger("hyperpalm.camera")
 

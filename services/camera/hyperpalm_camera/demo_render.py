@@ -15,7 +15,8 @@ import cv2
 import numpy as np
 
 from hyperpalm_camera.demo_script import ASSETS, HandState
-from hyperpalm_camera.frames import Intrinsics
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import axis_rotation, planar_rotation
 
 CROP_MARGIN = 0.45  # must match tools/make_demo_assets.py: crop side / hand box = 1 + 2 * margin
 DEPTH_NOISE_AT_1M = 0.002  # metres of depth noise at 1 m; stereo noise grows with z squared
@@ -118,9 +119,8 @@ class DemoRenderer:
         scale = i.fx * self.hand_span_m / s.z_m / photo.hand_px
         sx = scale * math.cos(math.radians(s.yaw_deg))
         sy = scale * math.cos(math.radians(s.pitch_deg))
-        c, sn = math.cos(math.radians(s.roll_deg)), math.sin(math.radians(s.roll_deg))
         half = photo.image.shape[1] / 2
-        a = np.array([[c * sx, -sn * sy], [sn * sx, c * sy]])
+        a = planar_rotation(math.radians(s.roll_deg)) @ np.diag([sx, sy])
         t = np.array([u, v]) - a @ np.array([half, half])
         return np.hstack([a, t[:, None]])
 
@@ -159,9 +159,7 @@ class DemoRenderer:
         i = self.intr
         yaw, pitch = math.radians(s.yaw_deg), math.radians(s.pitch_deg)
         # Palm normal, pointing at the camera, turned by yaw (about y) then pitch (about x).
-        n = np.array(
-            [-math.sin(yaw), math.sin(pitch) * math.cos(yaw), -math.cos(pitch) * math.cos(yaw)]
-        )
+        n = axis_rotation(0, pitch) @ axis_rotation(1, yaw) @ np.array([0.0, 0.0, -1.0])
         p0 = np.array([s.x_m, s.y_m, s.z_m])
         xs = (np.arange(x0, x1, dtype=np.float32) - i.cx) / i.fx
         ys = (np.arange(y0, y1, dtype=np.float32) - i.cy) / i.fy

@@ -12,14 +12,14 @@ import time
 from typing import ClassVar
 
 from hyperpalm_camera.capture import FrameSource
-from hyperpalm_camera.drivers.base import CameraDriver, create_driver
-from hyperpalm_camera.frames import Capture, Intrinsics
+from hyperpalm_camera.drivers.base import CameraDriver, Capture, create_driver
 from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import Header, HealthStatus, keys
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
+from hyperpalm_schemas.camera_model import Intrinsics
 
 REALTIME_PRIORITY = 8
 """SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):

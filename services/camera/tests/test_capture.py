@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from hyperpalm_camera.capture import FrameSource, next_deadline
-from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
+from hyperpalm_camera.drivers.base import Capture
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 

@@ -8,8 +8,8 @@ import pytest
 from hyperpalm_camera.demo_render import DemoRenderer, load_photos
 from hyperpalm_camera.demo_script import HandState
 from hyperpalm_camera.drivers.demo import DemoDriver
-from hyperpalm_camera.frames import intrinsics_from_fov
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import intrinsics_from_fov
 
 INTR = intrinsics_from_fov(640, 480, 69.4, has_depth=True)
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from hyperpalm_camera.drivers.base import DriverUnavailable
-from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
+from hyperpalm_camera.drivers.base import Capture, DriverUnavailable
 from hyperpalm_camera.robot_camera import RobotCameraService
 from hyperpalm_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import keys
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 from hyperpalm_camera.drivers import base
-from hyperpalm_camera.drivers.base import DriverUnavailable, create_driver
+from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, create_driver
 from hyperpalm_camera.drivers.webcam import WebcamDriver
-from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
 from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import HealthStatus, keys
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 SEC = 1_000_000_000

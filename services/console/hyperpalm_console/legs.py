@@ -13,11 +13,7 @@ import numpy as np
 
 from hyperpalm_robot.description import LEGS, ROBOT, RobotDescription, side_sign
 from hyperpalm_robot.kinematics import leg_fk
-
-
-def _rx(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+from hyperpalm_schemas.rotations import axis_rotation
 
 
 def leg_chain(
@@ -27,7 +23,7 @@ def leg_chain(
     q0, q1, _q2 = (float(v) for v in q)
     side = side_sign(leg)
     hip = np.asarray(robot.hip_position(leg), dtype=float)
-    rot = _rx(q0)
+    rot = axis_rotation(0, q0)
     offset = rot @ np.array([0.0, side * robot.abduction_offset_m, 0.0])
     knee_in_plane = np.array(
         [-robot.upper_length_m * np.sin(q1), 0.0, -robot.upper_length_m * np.cos(q1)]

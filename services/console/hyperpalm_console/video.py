@@ -42,7 +42,11 @@ class FrameGate:
 
 
 def encode_jpeg(image: np.ndarray, quality: int, max_width: int) -> bytes:
-    """BGR pixels to JPEG, downscaled (keeping the aspect ratio) to at most max_width."""
+    """BGR pixels to JPEG, downscaled (keeping the aspect ratio) to at most max_width.
+
+    OpenCV, as the camera frames are BGR and the operator side has it; the robot side's
+    simulator encodes with Pillow instead (``hyperpalm_robot.sim.encode_jpeg``).
+    """
     h, w = image.shape[:2]
     if w > max_width:
         size = (max_width, round(h * max_width / w))

@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from hyperpalm_schemas.rotations import planar_rotation
+
 NUM_POINTS = 21
 NUM_FEATURES = 62
 WRIST, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 5, 9, 17
@@ -37,11 +39,8 @@ def canonical_points(points: npt.ArrayLike) -> Array:
     p = p - p[..., WRIST : WRIST + 1, :]
     up = p[..., MIDDLE_MCP, :]
     angle = np.arctan2(up[..., 0], -up[..., 1])  # angle of the palm axis from image-up
-    c, s = np.cos(angle)[..., None], np.sin(angle)[..., None]
     # rotate by -angle so the palm axis maps onto (0, -1)
-    x = c * p[..., 0] + s * p[..., 1]
-    y = -s * p[..., 0] + c * p[..., 1]
-    q = np.stack([x, y], axis=-1)
+    q = np.einsum("...ij,...nj->...ni", planar_rotation(-angle), p)
     a, b = q[..., INDEX_MCP, :], q[..., PINKY_MCP, :]
     cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     flip = np.where(cross < 0.0, -1.0, 1.0)

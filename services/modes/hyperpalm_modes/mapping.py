@@ -15,6 +15,7 @@ import numpy as np
 
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_schemas import BodyCommand, ControlMode, HandPose
+from hyperpalm_schemas.rotations import matrix_to_rpy, quat_to_matrix
 
 
 @dataclass(frozen=True)
@@ -74,27 +75,6 @@ def axis_matrix(x_axis: str, y_axis: str, z_axis: str) -> np.ndarray:
     return m
 
 
-def quat_matrix(q: tuple[float, float, float, float]) -> np.ndarray:
-    w, x, y, z = np.asarray(q, dtype=float) / math.sqrt(sum(c * c for c in q))
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def rpy(r: np.ndarray) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad) of a rotation matrix, Z-Y-X order."""
-    pitch = math.asin(max(-1.0, min(1.0, -float(r[2, 0]))))
-    return (
-        math.atan2(float(r[2, 1]), float(r[2, 2])),
-        pitch,
-        math.atan2(float(r[1, 0]), float(r[0, 0])),
-    )
-
-
 @dataclass(frozen=True)
 class HandDelta:
     """The hand's motion since the latch, in the robot frame: metres and rad."""
@@ -111,8 +91,8 @@ def hand_delta(latched: HandPose, now: HandPose, axes: np.ndarray) -> HandDelta:
     """Displacement and rotation of ``now`` relative to ``latched``, in robot axes."""
     dp = axes @ (np.asarray(now.position_m) - np.asarray(latched.position_m))
     # The rotation since the latch, in the camera frame, then re-expressed in robot axes.
-    rel = quat_matrix(now.quaternion_wxyz) @ quat_matrix(latched.quaternion_wxyz).T
-    roll, pitch, yaw = rpy(axes @ rel @ axes.T)
+    rel = quat_to_matrix(now.quaternion_wxyz) @ quat_to_matrix(latched.quaternion_wxyz).T
+    roll, pitch, yaw = (float(a) for a in matrix_to_rpy(axes @ rel @ axes.T))
     return HandDelta(float(dp[0]), float(dp[1]), float(dp[2]), roll, pitch, yaw)
 
 

@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_runtime.bus import MemoryBus
@@ -33,6 +35,7 @@ from hyperpalm_schemas import (
     keys,
     peek_type,
 )
+from hyperpalm_schemas.rotations import axis_angle_to_quat, quat_multiply
 
 FIXTURE = Path(__file__).parent / "data" / "session.mcap"
 T0 = 1_765_000_000_000_000_000
@@ -42,19 +45,16 @@ Quat = tuple[float, float, float, float]
 
 
 def _quat(axis: tuple[float, float, float], deg: float) -> Quat:
-    h = math.radians(deg) / 2
-    return (math.cos(h), *(a * math.sin(h) for a in axis))  # type: ignore[return-value]
+    return _tuple(axis_angle_to_quat(axis, math.radians(deg)))
 
 
 def _mul(a: Quat, b: Quat) -> Quat:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    )
+    return _tuple(quat_multiply(a, b))
+
+
+def _tuple(q: np.ndarray) -> Quat:
+    w, x, y, z = (float(v) for v in q)
+    return (w, x, y, z)
 
 
 def _lerp(a: float, b: float, t0: float, t1: float, t: float) -> float:

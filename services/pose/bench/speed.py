@@ -14,9 +14,10 @@ from collections.abc import Callable
 import numpy as np
 
 from hyperpalm_pose import PoseEstimator, create_estimator
-from hyperpalm_pose.geometry import R_REF, rot_xyz
+from hyperpalm_pose.geometry import R_REF
 from hyperpalm_pose.sim.posed import PosedHand
 from hyperpalm_pose.sim.render import D435, SensorModel
+from hyperpalm_schemas.rotations import axis_rotation
 
 REPEATS = 300
 
@@ -35,7 +36,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
     hands = [
         PosedHand(
-            rot_xyz(0, rng.uniform(-0.5, 0.5)) @ R_REF, np.array([0.0, 0.0, z]), SensorModel(), s
+            axis_rotation(0, rng.uniform(-0.5, 0.5)) @ R_REF,
+            np.array([0.0, 0.0, z]),
+            SensorModel(),
+            s,
         )
         for s, z in enumerate(np.linspace(0.4, 0.8, 8))
     ]

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from hyperpalm_pose.estimator import PoseEstimator
-from hyperpalm_pose.geometry import matrix_to_rotvec
 from hyperpalm_pose.paper import PaperEstimator
 from hyperpalm_pose.robust import RobustEstimator, RobustOptions
 from hyperpalm_pose.sim.ur3 import AXES, Experiment, Track, run_tracks, scores
+from hyperpalm_schemas.rotations import matrix_to_rotvec
 
 TUNE_SEEDS = (1, 2, 3)
 """Seeds set aside for tuning (the settings were chosen on seed 1); the report uses others."""

@@ -8,9 +8,12 @@ point by the crop's corner gives the same 3-D points: u - cx is unchanged.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, Intrinsics
+from hyperpalm_pose.geometry import F64
+from hyperpalm_schemas.camera_model import Intrinsics
 
 MARGIN_PX = 24
 """Beyond the landmarks' bounding box: wider than the paper method's 10-pixel windows."""
@@ -33,5 +36,5 @@ def crop_to_hand(
     x0, y0 = int(np.clip(lo[0], 0, w - 1)), int(np.clip(lo[1], 0, h - 1))
     x1, y1 = int(np.clip(hi[0], x0 + 1, w)), int(np.clip(hi[1], y0 + 1, h))
     metres = depth[y0:y1, x0:x1].astype(np.float32) * np.float32(depth_scale_m)
-    shifted = Intrinsics(k.fx, k.fy, k.cx - x0, k.cy - y0, x1 - x0, y1 - y0)
+    shifted = replace(k, cx=k.cx - x0, cy=k.cy - y0, width=x1 - x0, height=y1 - y0)
     return uv - np.array([x0, y0], dtype=np.float64), metres, shifted

@@ -7,7 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, R_REF, Intrinsics, euler_zyx_deg, matrix_to_quat
+from hyperpalm_pose.geometry import F64, R_REF
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import matrix_to_quat, matrix_to_rpy
 
 
 @dataclass(frozen=True)
@@ -31,7 +33,7 @@ class PoseResult:
     @property
     def euler_deg(self) -> F64:
         """(roll, pitch, yaw) of the hand relative to palm-facing-camera, fingers-up."""
-        return euler_zyx_deg(self.rotation @ R_REF.T)
+        return np.degrees(matrix_to_rpy(self.rotation @ R_REF.T))
 
 
 class PoseEstimator(abc.ABC):

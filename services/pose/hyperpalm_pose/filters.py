@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, matrix_to_quat, quat_to_matrix
+from hyperpalm_pose.geometry import F64
+from hyperpalm_schemas.rotations import matrix_to_quat, quat_to_matrix
 
 
 def _alpha(cutoff_hz: float, dt: float) -> float:

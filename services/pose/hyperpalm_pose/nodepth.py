@@ -11,11 +11,11 @@ from hyperpalm_pose.geometry import (
     PALM,
     R_REF,
     WRIST,
-    Intrinsics,
     frame_from_axes,
     kabsch,
     palm_normal_sign,
 )
+from hyperpalm_schemas.camera_model import Intrinsics
 
 PALM_LENGTH_M = 0.09
 """Hand-size prior: wrist to middle knuckle of an average adult hand."""

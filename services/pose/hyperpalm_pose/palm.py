@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, Intrinsics
+from hyperpalm_pose.geometry import F64
+from hyperpalm_schemas.camera_model import Intrinsics
 
 PALM_OUTLINE = (0, 5, 9, 13, 17)
 """Wrist, index, middle, ring and pinky knuckles: the palm polygon without the thumb's bulge."""

@@ -9,7 +9,6 @@ from hyperpalm_pose.geometry import (
     F64,
     MIDDLE_MCP,
     WRIST,
-    Intrinsics,
     frame_from_axes,
     normalize,
     palm_normal_sign,
@@ -17,6 +16,7 @@ from hyperpalm_pose.geometry import (
 from hyperpalm_pose.nodepth import estimate_without_depth
 from hyperpalm_pose.registry import register
 from hyperpalm_pose.windows import sample_windows
+from hyperpalm_schemas.camera_model import Intrinsics
 
 CLOUD_POINTS = 2000
 """The paper grows a cloud of about 2,000 depth points around the landmarks."""

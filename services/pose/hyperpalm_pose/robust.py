@@ -9,19 +9,13 @@ import numpy as np
 
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.filters import PoseFilter
-from hyperpalm_pose.geometry import (
-    F64,
-    PALM,
-    Intrinsics,
-    cross3,
-    fit_plane_tls,
-    frame_from_axes,
-    normalize,
-)
+from hyperpalm_pose.geometry import F64, PALM, cross3, fit_plane_tls, frame_from_axes, normalize
 from hyperpalm_pose.nodepth import estimate_without_depth
 from hyperpalm_pose.palm import palm_samples, patch_depth
 from hyperpalm_pose.registry import register
 from hyperpalm_pose.windows import sample_windows
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import planar_rotation
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
@@ -194,13 +188,11 @@ def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
     s = np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])
     c = np.sum(a0[:, 0] * b0[:, 0] + a0[:, 1] * b0[:, 1])
     ang = float(np.arctan2(s, c))
-    rot = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
-    return ang, cb - rot @ ca
+    return ang, cb - planar_rotation(ang) @ ca
 
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
-    rot = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
-    return ref @ rot.T + t
+    return ref @ planar_rotation(ang).T + t
 
 
 @register("robust")

@@ -10,11 +10,11 @@ import numpy as np
 
 from hyperpalm_pose.crop import crop_to_hand
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
-from hyperpalm_pose.geometry import Intrinsics
 from hyperpalm_pose.registry import create_estimator
 from hyperpalm_pose.settings import PoseSettings
 from hyperpalm_runtime import Bus, RuntimeSettings, Service, run_service
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys
+from hyperpalm_schemas.camera_model import Intrinsics
 
 log = logging.getLogger("hyperpalm.pose")
 
@@ -97,12 +97,8 @@ class PoseService(Service):
 
     def intrinsics(self, lm: HandLandmarks) -> Intrinsics:
         """Camera intrinsics scaled to the landmarks' image size."""
-        info = self.info
-        assert info is not None
-        sx, sy = lm.image_width / info.width, lm.image_height / info.height
-        return Intrinsics(
-            info.fx * sx, info.fy * sy, info.cx * sx, info.cy * sy, lm.image_width, lm.image_height
-        )
+        assert self.info is not None
+        return Intrinsics.from_info(self.info).scaled_to(lm.image_width, lm.image_height)
 
     def publish(self, lm: HandLandmarks, result: PoseResult | None, started: float) -> None:
         ms = 1000 * (time.perf_counter() - started)

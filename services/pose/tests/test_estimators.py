@@ -1,11 +1,13 @@
 import numpy as np
 import pytest
 
-from hyperpalm_pose import Intrinsics, create_estimator
-from hyperpalm_pose.geometry import R_REF, geodesic_deg, rot_xyz
+from hyperpalm_pose import create_estimator
+from hyperpalm_pose.geometry import R_REF
 from hyperpalm_pose.sim.hand import hand_shape
 from hyperpalm_pose.sim.posed import PosedHand
 from hyperpalm_pose.sim.render import D435
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import axis_rotation, geodesic_deg
 
 K = D435
 
@@ -20,7 +22,7 @@ def plane_depth(normal: np.ndarray, point: np.ndarray, k: Intrinsics = K) -> np.
 
 @pytest.mark.parametrize("method", ["paper", "robust"])
 def test_plane_normal_recovered(method: str) -> None:
-    rot = rot_xyz(0, np.radians(20)) @ rot_xyz(1, np.radians(-15)) @ R_REF
+    rot = axis_rotation(0, np.radians(20)) @ axis_rotation(1, np.radians(-15)) @ R_REF
     centre = np.array([0.03, 0.02, 0.55])
     depth = plane_depth(rot[:, 2], centre)
     flat = hand_shape(flex_deg=np.zeros(4)).landmarks
@@ -46,11 +48,11 @@ def test_robust_recovers_rendered_pose(tilted_hand: PosedHand) -> None:
 
 
 def test_relative_rotation_is_accurate() -> None:
-    base = rot_xyz(1, np.radians(-5)) @ R_REF
+    base = axis_rotation(1, np.radians(-5)) @ R_REF
     pos = np.array([0.0, 0.0, 0.6])
     est = create_estimator("robust", one_euro=False)
     a = PosedHand(base, pos)
-    b = PosedHand(rot_xyz(0, np.radians(20)) @ base, pos)
+    b = PosedHand(axis_rotation(0, np.radians(20)) @ base, pos)
     ra = est.estimate(a.uv, a.depth, K)
     rb = est.estimate(b.uv, b.depth, K)
     assert ra is not None and rb is not None
@@ -92,7 +94,7 @@ def test_no_depth_without_world_landmarks_still_places_the_hand(tilted_hand: Pos
 def test_reset_starts_a_new_track(tilted_hand: PosedHand) -> None:
     est = create_estimator("robust")
     first = est.estimate(tilted_hand.uv, tilted_hand.depth, K)
-    other = PosedHand(rot_xyz(2, 0.5) @ tilted_hand.rot, tilted_hand.pos + 0.05)
+    other = PosedHand(axis_rotation(2, 0.5) @ tilted_hand.rot, tilted_hand.pos + 0.05)
     est.estimate(other.uv, other.depth, K)
     est.reset()
     again = est.estimate(tilted_hand.uv, tilted_hand.depth, K)

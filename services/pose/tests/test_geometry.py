@@ -1,33 +1,11 @@
 import numpy as np
 
-from hyperpalm_pose.geometry import (
-    R_REF,
-    euler_zyx_deg,
-    geodesic_deg,
-    kabsch,
-    matrix_to_quat,
-    quat_to_matrix,
-    rot_xyz,
-    rotvec_to_matrix,
-)
+from hyperpalm_pose.geometry import R_REF, kabsch
+from hyperpalm_schemas.rotations import geodesic_deg, rotvec_to_matrix
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
     return rotvec_to_matrix(rng.normal(size=3))
-
-
-def test_quaternion_round_trip() -> None:
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        r = random_rotation(rng)
-        q = matrix_to_quat(r)
-        assert abs(np.linalg.norm(q) - 1) < 1e-9 and q[0] >= 0
-        assert geodesic_deg(quat_to_matrix(q), r) < 1e-4
-
-
-def test_euler_matches_composition() -> None:
-    r = rot_xyz(2, np.radians(20)) @ rot_xyz(1, np.radians(-10)) @ rot_xyz(0, np.radians(5))
-    assert np.allclose(euler_zyx_deg(r), [5, -10, 20])
 
 
 def test_kabsch_recovers_motion() -> None:

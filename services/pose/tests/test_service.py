@@ -1,15 +1,16 @@
 import numpy as np
 import pytest
 
-from hyperpalm_pose.geometry import R_REF, rot_xyz
+from hyperpalm_pose.geometry import R_REF
 from hyperpalm_pose.service import PoseService
 from hyperpalm_pose.settings import PoseSettings
 from hyperpalm_pose.sim.posed import PosedHand
 from hyperpalm_pose.sim.render import D435
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, Header, keys
+from hyperpalm_schemas.rotations import axis_rotation
 
-ROT = rot_xyz(0, np.radians(10)) @ R_REF
+ROT = axis_rotation(0, np.radians(10)) @ R_REF
 NEAR = PosedHand(ROT, np.array([0.0, 0.0, 0.50]))
 FAR = PosedHand(ROT, np.array([0.0, 0.0, 0.70]))
 

@@ -20,10 +20,11 @@ from hyperpalm_schemas import (
     SafetyState,
     keys,
 )
+from hyperpalm_schemas.rotations import quat_to_rpy
 from hyperpalm_servo_bridge.drivers.base import BodyReading, ServoDriver
 from hyperpalm_servo_bridge.factory import build_driver, safety_config
-from hyperpalm_servo_bridge.frames import euler_deg, jpeg_size
 from hyperpalm_servo_bridge.imu import BNO055, open_bno055
+from hyperpalm_servo_bridge.jpeg import jpeg_size
 from hyperpalm_servo_bridge.limits import robot_limits
 from hyperpalm_servo_bridge.safety import Command, SafetyChain
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings
@@ -207,7 +208,7 @@ class ServoBridgeService(Service):
             if q is None:
                 return
             body = BodyReading((0.0, 0.0, 0.0), q, (0.0, 0.0, 0.0))
-        roll, pitch, yaw = euler_deg(*body.quaternion_wxyz)
+        roll, pitch, yaw = (float(a) for a in np.degrees(quat_to_rpy(body.quaternion_wxyz)))
         self.bus.publish(
             keys.BODY_STATE,
             BodyState(

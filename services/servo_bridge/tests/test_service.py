@@ -19,7 +19,7 @@ from hyperpalm_schemas import (
 )
 from hyperpalm_servo_bridge.drivers.base import BodyReading, create, names
 from hyperpalm_servo_bridge.drivers.dry_run import DryRunDriver
-from hyperpalm_servo_bridge.frames import jpeg_size
+from hyperpalm_servo_bridge.jpeg import jpeg_size
 from hyperpalm_servo_bridge.limits import sit_pose, stand_pose
 from hyperpalm_servo_bridge.service import ServoBridgeService
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings

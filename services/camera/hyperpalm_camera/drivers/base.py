@@ -11,15 +11,27 @@ from __future__ import annotations
 import importlib
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
-from hyperpalm_camera.frames import Capture, Intrinsics
+import numpy as np
+
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import Intrinsics
 from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera")
 AUTO_ORDER = ("realsense", "webcam")
 AUTO_FALLBACK = "demo"
+
+
+@dataclass(frozen=True)
+class Capture:
+    """One frame: BGR pixels, depth in sensor units aligned to them (or None), capture stamp."""
+
+    color: np.ndarray
+    depth: np.ndarray | None
+    stamp_ns: int
 
 
 class DriverUnavailable(RuntimeError):

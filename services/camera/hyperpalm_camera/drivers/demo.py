@@ -10,9 +10,9 @@ import time
 
 from hyperpalm_camera.demo_render import DemoRenderer, load_photos
 from hyperpalm_camera.demo_script import DemoScript, Sample, load_script
-from hyperpalm_camera.drivers.base import register
-from hyperpalm_camera.frames import Capture, Intrinsics, intrinsics_from_fov
+from hyperpalm_camera.drivers.base import Capture, register
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 DEMO_HFOV_DEG = 69.4  # a D435 colour camera, so the demo looks like the paper's setup

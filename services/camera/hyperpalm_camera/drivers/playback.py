@@ -17,16 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_camera.drivers.base import DriverUnavailable, register
-from hyperpalm_camera.frames import (
-    Capture,
-    Intrinsics,
-    fit_color,
-    fit_depth,
-    fit_of,
-    intrinsics_from_fov,
-)
+from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
+from hyperpalm_camera.fitting import fit_color, fit_depth, fit_of
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}

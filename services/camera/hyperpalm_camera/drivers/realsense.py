@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_camera.drivers.base import DriverUnavailable, register
-from hyperpalm_camera.frames import Capture, Intrinsics
+from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import Intrinsics
 from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera.realsense")

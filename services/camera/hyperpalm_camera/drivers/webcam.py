@@ -9,9 +9,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hyperpalm_camera.drivers.base import DriverUnavailable, register
-from hyperpalm_camera.frames import Capture, Intrinsics, fit_color, intrinsics_from_fov
+from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
+from hyperpalm_camera.fitting import fit_color
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera.webcam")

@@ -31,6 +31,7 @@ from hyperpalm_gesture.training.data import (
     stratified_split,
 )
 from hyperpalm_gesture.training.export import export_onnx
+from hyperpalm_schemas.rotations import planar_rotation
 
 SEED = 20240613
 TEST_FRACTION = 0.25
@@ -68,8 +69,7 @@ def augment(points: npt.NDArray[np.float64], rng: np.random.Generator) -> npt.ND
     p = p + (squash[:, None, None] - 1.0) * along * u
     p = p + rng.normal(0.0, CONFIG["jitter"], p.shape)
     theta = np.deg2rad(rng.uniform(-CONFIG["rotation_deg"], CONFIG["rotation_deg"], n))
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    p = np.stack([c * p[..., 0] - s * p[..., 1], s * p[..., 0] + c * p[..., 1]], axis=-1)
+    p = np.einsum("kij,knj->kni", planar_rotation(theta), p)
     mirror = np.where(rng.random(n) < CONFIG["mirror_p"], -1.0, 1.0)
     p[..., 0] *= mirror[:, None]
     s_lo, s_hi = CONFIG["scale"]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hyperpalm_pose.geometry import F64, PALM
+from hyperpalm_schemas.rotations import axis_rotation
 
 # name: (MCP x, MCP y, splay deg, segment lengths, radius), metres.
 FINGERS: dict[str, tuple[float, float, float, tuple[float, float, float], float]] = {
@@ -65,7 +66,7 @@ def hand_shape(
     thumb = THUMB.copy()
     # Thumb flexion swings the distal joints towards the palm centre about the CMC.
     rel = thumb[1:] - thumb[0]
-    rot = np.array([[np.cos(c), -np.sin(c), 0.0], [np.sin(c), np.cos(c), 0.0], [0.0, 0.0, 1.0]])
+    rot = axis_rotation(2, c)
     thumb[1:] = thumb[0] + rel @ rot.T
     lm[1:5] = thumb
     capsules = []

@@ -8,9 +8,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hyperpalm_pose.estimator import PoseEstimator
-from hyperpalm_pose.geometry import F64, R_REF, Intrinsics, geodesic_deg, rot_xyz
+from hyperpalm_pose.geometry import F64, R_REF
 from hyperpalm_pose.sim.hand import hand_shape
 from hyperpalm_pose.sim.render import D435, LandmarkNoise, SensorModel, render_depth
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import axis_rotation, geodesic_deg
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -59,7 +61,9 @@ def trajectory(axis: str, e: Experiment, seed: int) -> Iterator[Frame]:
         [rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), rng.uniform(0.55, 0.62)]
     )
     tilt = np.radians(rng.uniform(-12, 12, 3))
-    base_rot = rot_xyz(2, tilt[2]) @ rot_xyz(1, tilt[1]) @ rot_xyz(0, tilt[0]) @ R_REF
+    base_rot = (
+        axis_rotation(2, tilt[2]) @ axis_rotation(1, tilt[1]) @ axis_rotation(0, tilt[0]) @ R_REF
+    )
     phase = rng.uniform(0, 2 * np.pi, 5)
     period = rng.uniform(3.0, 6.0, 5)
     noise = LandmarkNoise(e.sensor, rng)
@@ -70,7 +74,7 @@ def trajectory(axis: str, e: Experiment, seed: int) -> Iterator[Frame]:
         if i < 3:
             pos[i] += e.linear_m * s
         else:
-            rot = rot_xyz(i - 3, np.radians(e.angular_deg * s)) @ base_rot
+            rot = axis_rotation(i - 3, np.radians(e.angular_deg * s)) @ base_rot
         wave = np.sin(2 * np.pi * t / period + phase)
         shape = hand_shape(scale, flex_deg=10.0 + 8.0 * wave[:4], thumb_flex_deg=6.0 * wave[4])
         depth = render_depth(shape, rot, pos, e.camera, e.sensor, rng)

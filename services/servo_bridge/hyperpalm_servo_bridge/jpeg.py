@@ -1,16 +1,6 @@
-"""Small conversions for the messages the bridge publishes: Euler angles, JPEG size."""
+"""The size of a JPEG, read from its header without decoding it."""
 
 from __future__ import annotations
-
-import math
-
-
-def euler_deg(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (ZYX) in degrees from a unit quaternion."""
-    roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx))))
-    yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-    return math.degrees(roll), math.degrees(pitch), math.degrees(yaw)
 
 
 def jpeg_size(data: bytes) -> tuple[int, int] | None:

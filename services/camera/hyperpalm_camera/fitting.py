@@ -1,44 +1,12 @@
-"""What a driver hands the service: one capture (colour, optional aligned depth) and intrinsics."""
+"""A source image fitted into the stream's size: aspect kept, letterboxed, intrinsics moved."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole model of the colour stream; depth, when present, is aligned to it."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    has_depth: bool
-    depth_scale_m: float = 0.001
-
-
-@dataclass(frozen=True)
-class Capture:
-    """One frame: BGR pixels, depth in sensor units aligned to them (or None), capture stamp."""
-
-    color: np.ndarray
-    depth: np.ndarray | None
-    stamp_ns: int
-
-
-def intrinsics_from_fov(
-    width: int, height: int, hfov_deg: float, has_depth: bool = False, depth_scale_m: float = 0.001
-) -> Intrinsics:
-    """Square pixels, principal point at the centre, focal length from the horizontal FOV."""
-    fx = (width / 2) / math.tan(math.radians(hfov_deg) / 2)
-    return Intrinsics(
-        width, height, fx, fx, (width - 1) / 2, (height - 1) / 2, has_depth, depth_scale_m
-    )
+from hyperpalm_schemas.camera_model import Intrinsics
 
 
 @dataclass(frozen=True)
