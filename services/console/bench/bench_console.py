@@ -11,16 +11,11 @@ console's video rate: the part no console can avoid.
 from __future__ import annotations
 
 import json
-import sys
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from console_session import frame_messages, hand_image
 
 from hyperpalm_console.service import ConsoleService
 from hyperpalm_console.settings import ConsoleSettings
+from hyperpalm_console.testing import frame_messages, hand_image
 from hyperpalm_console.video import encode_jpeg
 from hyperpalm_runtime import MemoryBus
 

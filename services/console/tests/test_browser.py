@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from console_session import frame_messages, health, safety
 
+from hyperpalm_console.testing import frame_messages, health, safety
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns

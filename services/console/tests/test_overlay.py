@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from console_session import frame_messages, header
-
 from hyperpalm_console.overlay import OverlayPairer
 from hyperpalm_console.service import ConsoleService
 from hyperpalm_console.settings import ConsoleSettings
+from hyperpalm_console.testing import frame_messages, header
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import HandLandmarks, keys
 

@@ -14,12 +14,12 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from console_session import frame_messages
 from websockets.sync.client import connect
 from websockets.typing import Origin
 
 from hyperpalm_console.service import ConsoleService
 from hyperpalm_console.settings import ConsoleSettings
+from hyperpalm_console.testing import frame_messages
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import keys
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from console_session import frame_messages, hand_image, header, health, safety
 
 from hyperpalm_console.service import ConsoleService
 from hyperpalm_console.settings import ConsoleSettings
+from hyperpalm_console.testing import frame_messages, hand_image, header, health, safety
 from hyperpalm_console.video import FrameGate
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import ColorFrame, HealthStatus, keys

@@ -6,9 +6,9 @@ sim's ground truth, or an IMU estimator on the robot) two classic terms close th
 
 - **attitude**: the stance legs are asked for the commanded tilt plus a proportional correction
   of the measured roll and pitch error, so the legs push the body back level. No derivative
-  term: with the state 10-20 ms old, as on the robot, a damping gain of 0.01 s already made the
-  standing body oscillate in the sim, and so did a proportional gain of 0.8 (0.6 held up to
-  30 ms; 0.5 leaves room for slower servos than the sim's);
+  term: with the state 10-20 ms old, as on the robot, damping on that lag makes the standing
+  body oscillate; the proportional gain sits below where the sim starts to oscillate, with
+  room left for servos slower than the sim's (tuning figures in docs/benchmark.md);
 - **foot placement** (Raibert): a swing foot lands further out by k·(v_measured − v_walked), in
   the body frame, so a body drifting sideways or forwards is caught by the next step;
 
@@ -16,7 +16,7 @@ and a governor: a body far off its commanded tilt walks slower (down to a stop),
 turns and sidesteps are what tip it further.
 
 Pure logic; the service feeds it the latest ``BodyState`` while it is fresh, and nothing
-otherwise (the gait then runs open loop, as before).
+otherwise (the gait then runs open loop).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from hyperpalm_schemas.rotations import planar_rotation
 
 
 @dataclass(frozen=True)
@@ -36,8 +38,7 @@ class BalanceGains:
     """Cap on the attitude correction, each axis."""
     placement_k_s: float = 0.14
     """Foot offset (m) per m/s of body velocity error: sqrt(h / g) for the 0.2 m stance, the
-    linear inverted pendulum's capture gain (half of it fell in 2 of 12 stress seeds in the
-    first version)."""
+    linear inverted pendulum's capture gain, which catches a drifting body within a step."""
     placement_limit_m: float = 0.05
     """Cap on the foot offset, each axis."""
     trip_after: int = 100
@@ -69,14 +70,13 @@ def measured_from(
     roll, pitch, yaw = np.radians(np.asarray(euler_deg, dtype=float))
     if velocity_world is None:
         return Measured(np.array([roll, pitch]), None, stamp_ns)
-    c, s = np.cos(yaw), np.sin(yaw)
-    vx, vy = float(velocity_world[0]), float(velocity_world[1])
-    body_v = np.array([c * vx + s * vy, -s * vx + c * vy])
+    body_v = planar_rotation(yaw).T @ np.asarray(velocity_world[:2], dtype=float)
     return Measured(np.array([roll, pitch]), body_v, stamp_ns)
 
 
 class Balance:
-    """The two feedback terms and the governor; stateless but for their last outputs."""
+    """The two feedback terms and the governor. Holds their last outputs and the trip state
+    (saturated updates in a row, and whether the feedback has switched itself off)."""
 
     def __init__(self, gains: BalanceGains | None = None) -> None:
         self.gains = gains or BalanceGains()

@@ -4,8 +4,6 @@ trot, then closed-form IK. Pure logic; the service feeds it time and commands.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from hyperpalm_gait.balance import Balance, Measured
@@ -13,20 +11,9 @@ from hyperpalm_gait.gait import GaitParams, TrotGait
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths, standing_angles
 
-
-@dataclass(frozen=True)
-class PoseCommand:
-    """Body offset from the nominal stance: x, y, z (m) and roll, pitch, yaw (rad)."""
-
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0
-
-    def as_array(self) -> np.ndarray:
-        return np.array([self.x, self.y, self.z, self.roll, self.pitch, self.yaw], dtype=float)
+WALK_REACH_M = 0.205
+"""While walking, the body is lowered until no leg spans more than this (m), clear of the
+legs' full reach (0.24 m), where the knee's speed blows up. The gait settings' default."""
 
 
 def clamp_pose(pose: np.ndarray, robot: RobotDescription = ROBOT) -> np.ndarray:
@@ -46,7 +33,7 @@ class GaitController:
         robot: RobotDescription = ROBOT,
         pose_rate_mps: float = 0.15,
         pose_rate_rps: float = 1.0,
-        walk_reach_m: float = 0.195,
+        walk_reach_m: float = WALK_REACH_M,
         speed_fraction: float = 0.8,
         walk_tilt_rad: float = 0.15,
         balance: Balance | None = None,

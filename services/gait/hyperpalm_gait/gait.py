@@ -25,8 +25,9 @@ class GaitParams:
     period_s: float = 0.36
     """One full cycle: each diagonal pair swings once. With step_height_m it sets the swing
     legs' speed: 0.36 s and 35 mm ask the knees for up to 7.9 rad/s at the swing's steepest,
-    which the controller's joint-speed cap trims to 80 % of no-load (5.6 rad/s). Slower,
-    lower swings (0.44 s / 25 mm) need no trimming but walked 30 % slow in the sim."""
+    which the controller's joint-speed cap trims to 80 % of no-load (5.6 rad/s). A slower,
+    lower swing would need no trimming, but its feet slip more and the robot walks slower than
+    commanded (figures in docs/benchmark.md)."""
     duty: float = 0.5
     """Fraction of the cycle a foot is on the ground."""
     step_height_m: float = 0.035

@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
+from hyperpalm_gait.controller import WALK_REACH_M
 from hyperpalm_runtime.settings import HyperpalmSettings
 
 
@@ -26,7 +27,7 @@ class GaitSettings(HyperpalmSettings):
     max_vy_mps: float = Field(default=0.2, ge=0.0, le=0.5)
     max_yaw_rate_rps: float = Field(default=1.0, ge=0.0, le=2.0)
     walk_reach_m: float = Field(
-        default=0.205,
+        default=WALK_REACH_M,
         gt=0.15,
         le=0.238,
         description="while walking, lower the body past this leg span",

@@ -68,5 +68,5 @@ def test_walking_keeps_the_legs_off_full_reach() -> None:
     assert c.pose[2] == pytest.approx(0.035)  # standing: the pose as commanded
     for _ in range(200):
         c.step(DT, np.array([0.15, 0.0, 0.0]), high)
-    assert c.pose[2] < 0.0 and c.lowered > 0  # walking: lowered so no leg spans > 0.195 m
+    assert c.pose[2] < 0.0 and c.lowered > 0  # walking: lowered so no leg spans > walk_reach_m
     assert c.pose[4] == pytest.approx(0.15)  # tilt capped to walk_tilt_rad while walking

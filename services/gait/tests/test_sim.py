@@ -64,7 +64,7 @@ def test_body_pose_tracks_tilts_and_shifts() -> None:
 @pytest.mark.parametrize("seed", [101, 102, 103])
 def test_stays_up_under_harsh_random_commands(seed: int) -> None:
     # Full-envelope walk + sidestep + turn + tilt, a new draw every 2 s: the open-loop trot
-    # fell in 14 of 16 of these seeds (services/gait/benchmarks/stress.py).
+    # fell in 14 of 16 of these seeds (services/gait/bench/stress.py).
     fell_at, max_tilt_deg = survive_harsh_commands(seed, 30.0, GaitSettings(commander="test"))
     assert fell_at is None
     assert max_tilt_deg < 20.0

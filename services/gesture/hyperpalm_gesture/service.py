@@ -148,9 +148,8 @@ def main() -> None:
     """Process entry point (``python -m hyperpalm_gesture``).
 
     The loop stays at ordinary priority: MediaPipe does half a core of inference on the calling
-    thread, and at SCHED_FIFO it crowded out the ordinary threads around it. In six interleaved
-    A/B pairs of ``hyperpalm bench`` it gave the gait's jitter p99 0.43-1.94 ms (3 of 6 within
-    1 ms) against 0.26-1.00 ms ordinary (6 of 6), with no gain in latency."""
+    thread, and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among
+    them, for no gain in latency (docs/benchmark.md, goal 3)."""
     try:
         run_service(lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings())
     except BundleMissingError as exc:

@@ -13,17 +13,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import threading
 import time
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
-
-from modes_testkit import L, gesture_msg, pose_msg
 
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
+from hyperpalm_modes.testing import L, gesture_msg, pose_msg
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_runtime.service import ServiceRunner
 from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hyperpalm_modes.events import EventLog
-from hyperpalm_modes.frames import Frame, problem, too_old
 from hyperpalm_modes.interlock import Interlock, Limits
 from hyperpalm_modes.mapping import Mapper, Motion, hand_delta
+from hyperpalm_modes.pairing import Frame, problem, too_old
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import (
     IDLE,

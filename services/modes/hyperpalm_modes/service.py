@@ -12,8 +12,8 @@ import threading
 import time
 
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
-from hyperpalm_modes.frames import Pairer
 from hyperpalm_modes.interlock import ClockSample
+from hyperpalm_modes.pairing import Pairer
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import State
 from hyperpalm_runtime.bus import Bus

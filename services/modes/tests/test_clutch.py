@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from modes_testkit import T0, gesture_msg, pose_msg
-
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
-from hyperpalm_modes.frames import Frame
+from hyperpalm_modes.pairing import Frame
 from hyperpalm_modes.settings import ModesSettings
+from hyperpalm_modes.testing import T0, gesture_msg, pose_msg
 from hyperpalm_schemas import GestureLabel, Header, ModePhase, SafetyLayer, SafetyState
 
 L = GestureLabel

@@ -3,8 +3,7 @@ and agreeing clocks, or no motion."""
 
 from __future__ import annotations
 
-from modes_testkit import Rig, moving
-
+from hyperpalm_modes.testing import Rig, moving
 from hyperpalm_schemas import (
     CameraInfo,
     ClockReply,

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from modes_testkit import pose_msg, quat_axis
 
 from hyperpalm_modes.mapping import (
     FIELD_LIMITS,
@@ -19,6 +18,7 @@ from hyperpalm_modes.mapping import (
     hand_delta,
 )
 from hyperpalm_modes.settings import ModesSettings
+from hyperpalm_modes.testing import pose_msg, quat_axis
 from hyperpalm_schemas import BodyCommand, ControlMode, Header
 
 LIN, ANG, BOTH = ControlMode.LINEAR, ControlMode.ANGULAR, ControlMode.BOTH

@@ -7,9 +7,9 @@ from typing import Any
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from modes_testkit import TICK_NS, L, Rig, quat_axis
 
 from hyperpalm_modes.mapping import FIELDS, VELOCITIES
+from hyperpalm_modes.testing import TICK_NS, L, Rig, quat_axis
 from hyperpalm_schemas import BodyCommand, ModePhase
 
 POSE_FIELDS = [f for f in FIELDS if f not in VELOCITIES]

@@ -6,9 +6,9 @@ import itertools
 from typing import Any
 
 import pytest
-from modes_testkit import TICK_NS, L, Rig, gesture_msg, moving, pose_msg
 
 from hyperpalm_modes.state_machine import IDLE, State, active, armed
+from hyperpalm_modes.testing import TICK_NS, L, Rig, gesture_msg, moving, pose_msg
 from hyperpalm_schemas import ControlMode, GestureLabel, HealthStatus, ModeState, keys
 
 LIN, ANG, BOTH = ControlMode.LINEAR, ControlMode.ANGULAR, ControlMode.BOTH

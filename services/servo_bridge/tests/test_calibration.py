@@ -10,7 +10,7 @@ import pytest
 from pydantic import ValidationError
 
 from hyperpalm_schemas import JOINT_NAMES
-from hyperpalm_servo_bridge import calibrate
+from hyperpalm_servo_bridge import calibration_tool as calibrate
 from hyperpalm_servo_bridge.calibration import (
     RobotCalibration,
     default_calibration,

@@ -21,6 +21,7 @@ from hyperpalm_schemas import (
     SafetyState,
     keys,
 )
+from hyperpalm_schemas.rotations import axis_angle_to_quat
 
 T0 = 1_700_000_000_000_000_000
 TICK_NS = 20_000_000
@@ -29,10 +30,8 @@ L = GestureLabel
 
 def quat_axis(axis: tuple[float, float, float], deg: float) -> tuple[float, float, float, float]:
     """A unit quaternion (w, x, y, z) for a rotation of ``deg`` about a camera-frame axis."""
-    n = math.sqrt(sum(a * a for a in axis))
-    h = math.radians(deg) / 2
-    s = math.sin(h) / n
-    return (math.cos(h), axis[0] * s, axis[1] * s, axis[2] * s)
+    w, x, y, z = (float(v) for v in axis_angle_to_quat(axis, math.radians(deg)))
+    return (w, x, y, z)
 
 
 def gesture_msg(

@@ -1,13 +1,14 @@
 """Calibration command: write a starting file, zero the offsets, and move one joint at a time.
 
-    python -m hyperpalm_servo_bridge.calibrate init  --driver feetech --out robot.toml
-    python -m hyperpalm_servo_bridge.calibrate read  --driver feetech --calibration robot.toml
-    python -m hyperpalm_servo_bridge.calibrate zero  --driver feetech --calibration robot.toml \
-        --pose stand
-    python -m hyperpalm_servo_bridge.calibrate move  --driver feetech --calibration robot.toml \
-        --joint fl_hip --to 0.2
-    python -m hyperpalm_servo_bridge.calibrate sweep --driver pca9685 --calibration robot.toml \
-        --joint fl_lower --amplitude 0.15
+    python -m hyperpalm_servo_bridge.calibration_tool init --driver feetech --out robot.toml
+    python -m hyperpalm_servo_bridge.calibration_tool read --driver feetech \
+        --calibration robot.toml
+    python -m hyperpalm_servo_bridge.calibration_tool zero --driver feetech \
+        --calibration robot.toml --pose stand
+    python -m hyperpalm_servo_bridge.calibration_tool move --driver feetech \
+        --calibration robot.toml --joint fl_hip --to 0.2
+    python -m hyperpalm_servo_bridge.calibration_tool sweep --driver pca9685 \
+        --calibration robot.toml --joint fl_lower --amplitude 0.15
 
 Run it with the bridge stopped and the robot on a stand, legs free. It bypasses the bus,
 not the limits: targets are clamped to the joint limits and speed is capped at 1 rad/s.
@@ -37,7 +38,7 @@ from hyperpalm_servo_bridge.limits import RobotLimits, robot_limits, sit_pose, s
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings
 
 MAX_SPEED_RPS = 1.0
-log = logging.getLogger("hyperpalm.servo_bridge.calibrate")
+log = logging.getLogger("hyperpalm.servo_bridge.calibration_tool")
 
 
 def named_pose(name: str) -> np.ndarray:
@@ -98,7 +99,7 @@ def _start_pose(driver: ServoDriver, assume: str) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m hyperpalm_servo_bridge.calibrate")
+    p = argparse.ArgumentParser(prog="python -m hyperpalm_servo_bridge.calibration_tool")
     p.add_argument("command", choices=["init", "read", "zero", "move", "sweep"])
     p.add_argument(
         "--driver", required=True, choices=["pca9685", "feetech", "dynamixel", "dry-run"]

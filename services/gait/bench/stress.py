@@ -5,7 +5,7 @@ z ±0.05 m (20 % of draws are stops) and holds each draw for 2 s. The gait runs 
 the sim's body state (as the servo bridge publishes it) and, as the baseline in the same run,
 open loop (``balance=False``).
 
-Run: MUJOCO_GL=egl .venv/bin/python services/gait/benchmarks/stress.py [--seeds 8] [--first-seed 1]
+Run: MUJOCO_GL=egl .venv/bin/python services/gait/bench/stress.py [--seeds 8] [--first-seed 1]
     [--seconds 60] [--state-delay 1]
 """
 

@@ -1,6 +1,6 @@
 """Gait figures in the MuJoCo simulation, and the 100 Hz loop's jitter with the real runner.
 
-Run: MUJOCO_GL=egl .venv/bin/python services/gait/benchmarks/bench_gait.py [--jitter-s 5]
+Run: MUJOCO_GL=egl .venv/bin/python services/gait/bench/bench_gait.py [--jitter-s 5]
 """
 
 from __future__ import annotations

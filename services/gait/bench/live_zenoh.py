@@ -2,7 +2,7 @@
 
 Start the robot side first, then run this:
     HYPERPALM_SERVO_BRIDGE_DRIVER=sim MUJOCO_GL=egl hyperpalm up gait servo_bridge --duration 60
-    .venv/bin/python services/gait/benchmarks/live_zenoh.py
+    .venv/bin/python services/gait/bench/live_zenoh.py
 """
 
 from __future__ import annotations
