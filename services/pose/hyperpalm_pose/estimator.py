@@ -1,4 +1,4 @@
-"""The public API: pick an estimator by method name, feed it landmarks and depth."""
+"""The estimator interface: landmarks and depth in, a ``PoseResult`` out."""
 
 from __future__ import annotations
 
@@ -7,7 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, R_REF, Intrinsics, euler_zyx_deg, matrix_to_quat
+from hyperpalm_pose.geometry import F64, R_REF
+from hyperpalm_schemas.camera_model import Intrinsics
+from hyperpalm_schemas.rotations import matrix_to_quat, matrix_to_rpy
 
 
 @dataclass(frozen=True)
@@ -31,7 +33,7 @@ class PoseResult:
     @property
     def euler_deg(self) -> F64:
         """(roll, pitch, yaw) of the hand relative to palm-facing-camera, fingers-up."""
-        return euler_zyx_deg(self.rotation @ R_REF.T)
+        return np.degrees(matrix_to_rpy(self.rotation @ R_REF.T))
 
 
 class PoseEstimator(abc.ABC):
@@ -58,18 +60,3 @@ class PoseEstimator(abc.ABC):
 
     def reset(self) -> None:
         """Forget any per-track state (filters, reference palm)."""
-
-
-def create_estimator(method: str = "robust", **options: float | bool) -> PoseEstimator:
-    """The estimator for ``method``: "robust" (default) or "paper"."""
-    from hyperpalm_pose.paper import PaperEstimator
-    from hyperpalm_pose.robust import RobustEstimator, RobustOptions
-
-    if method == "paper":
-        return PaperEstimator()
-    if method == "robust":
-        return RobustEstimator(RobustOptions(**options))
-    raise ValueError(f"unknown pose method {method!r}; choose 'robust' or 'paper'")
-
-
-METHODS = ("robust", "paper")
