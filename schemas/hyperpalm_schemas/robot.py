@@ -31,6 +31,11 @@ class JointTargets(Message):
     input_source: InputSource = Field(
         default=InputSource.UNKNOWN, description="the camera source of the command in force"
     )
+    armed: StrictBool = Field(
+        default=True,
+        description="the commander obeys motion commands; false: it holds the stance until a "
+        "fresh operator intent (a stop once the robot is ready)",
+    )
 
     @field_validator("names")
     @classmethod
@@ -128,6 +133,11 @@ class SafetyState(Message):
     clamped: int = Field(default=0, ge=0)
     latch_id: str = Field(
         default="", max_length=64, description="id of the latched e-stop (a reset must name it)"
+    )
+    commander_armed: StrictBool = Field(
+        default=True,
+        description="the lease holder's last targets say it obeys motion; false: it waits for "
+        "a stop, so the operator side must stop and re-engage",
     )
 
     @property

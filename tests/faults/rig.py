@@ -114,7 +114,9 @@ class Commander:
             return
         with self._lock:
             self._state, self._state_at = state, time.monotonic()
-            if state.interrupted:  # as modes: a watchdog hold alone does not stop driving
+            # As modes: a watchdog hold alone does not stop driving; an interruption, or a gait
+            # that waits for a stop (it disarmed on something this side missed), does.
+            if state.interrupted or not state.commander_armed:
                 self._ready_since = None
             elif state.ready and self._ready_since is None:
                 self._ready_since = time.monotonic()

@@ -268,6 +268,7 @@ class GaitService(Service):
                 positions_rad=[float(v) for v in q],
                 commander=self.commander,
                 input_source=cmd.input_source if cmd is not None else InputSource.NONE,
+                armed=self.armed,
             ),
         )
 

@@ -410,6 +410,14 @@ def test_a_command_stamped_in_the_future_is_refused_and_cannot_lock_out_the_oper
     assert rig.service.controller.walking, "the operator's commands still count"
 
 
+def test_targets_say_whether_the_gait_is_armed() -> None:
+    rig = Rig(ready=False)
+    assert rig.tick().armed is False
+    rig.bridge(SafetyLayer.NONE)
+    rig.tick(stop=True)
+    assert rig.tick().armed is True
+
+
 def test_targets_say_which_camera_source_the_command_came_from() -> None:
     rig = Rig()
     assert rig.tick().input_source is InputSource.NONE

@@ -56,9 +56,10 @@ class Interlock:
     def robot_state(self, now_ns: int, state: SafetyState) -> bool:
         """A safety state from the bridge; True if it interrupts driving (needs a new Open)."""
         self.robot, self._robot_seen_ns = state, now_ns
-        if state.interrupted:
+        interrupted = state.interrupted or not state.commander_armed
+        if interrupted:
             self.released = False
-        return state.interrupted
+        return interrupted
 
     def frame(self, now_ns: int, origin_stamp_ns: int) -> None:
         """A landmark frame's gesture arrived (hand or not)."""
@@ -115,6 +116,10 @@ class Interlock:
             return "the robot's safety state is silent"
         if not state.ready if engaging else state.interrupted:
             return f"robot not ready ({state.layer.value}): {state.reason}"[:150]
+        if not state.commander_armed:
+            # The gait disarmed on something this side may not have seen (a message lost on a
+            # link that came back): stop, so that its next stop arms it, then a new Open.
+            return "the gait waits for a stop before it walks again"
         return ""
 
     def _clock_problem(self) -> str:

@@ -13,6 +13,7 @@ from hyperpalm_schemas import (
     InputSource,
     ModePhase,
     SafetyLayer,
+    SafetyState,
     keys,
 )
 
@@ -141,3 +142,30 @@ def test_commands_say_whether_the_camera_is_live() -> None:
     rig.engage(L.ONE)
     rig.hold(L.OPEN, 3)
     assert {c.input_source for c in rig.take()[-3:]} == {InputSource.SYNTHETIC}
+
+
+def test_a_gait_waiting_for_a_stop_stops_driving_and_the_next_stop_lets_it_arm() -> None:
+    # The gait disarmed on something this side never saw (a state lost on a link that came
+    # back): the bridge says so, and modes stops, which is the stop the gait waits for.
+    rig = Rig.make()
+    rig.engage(L.ONE)
+    rig.hold(L.OPEN, 5, pos=(0.0, 0.0, 0.35))
+    waiting = SafetyState(
+        header=Header(source="servo_bridge", seq=2, stamp_ns=rig.now),
+        estopped=False,
+        torque_enabled=True,
+        layer=SafetyLayer.NONE,
+        lease_holder="gait",
+        commander_armed=False,
+    )
+    rig.bus.publish(keys.SAFETY_STATE, waiting)
+    rig.take()
+    rig.hold(L.OPEN, 2, pos=(0.0, 0.0, 0.35))
+    assert rig.phase is ModePhase.ARMED and "waits for a stop" in rig.svc.clutch.reason
+    assert any(c.stop for c in rig.take())
+    rig.report(SafetyLayer.NONE)  # armed again
+    rig.hold(L.OPEN, 5, pos=(0.0, 0.0, 0.35))
+    assert rig.phase is ModePhase.ARMED, "still needs a new Open"
+    rig.hold(L.CLOSE, 1)
+    rig.hold(L.OPEN, 2)
+    assert rig.phase is ModePhase.ACTIVE

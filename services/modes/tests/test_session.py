@@ -60,6 +60,7 @@ def test_replay_over_zenoh_loopback_gives_the_expected_commands() -> None:
         gesture_none_timeout_s=0.6,
         min_input_hz=4.0,
         max_latency_ms=600.0,
+        pair_wait_s=0.3,  # a pose may trail its gesture by more than a frame under load
     )
     with loopback_router() as endpoint:
         svc_bus = ZenohBus(peer_settings(endpoint))

@@ -154,6 +154,9 @@ class SafetyChain:
         """Whether the driver confirmed torque on (goal written, torque enabled)."""
         self.driver_faults = 0
         """Consecutive ticks in which a driver call failed."""
+        self.commander_armed = True
+        """Whether the lease holder's last targets said it obeys motion (reported, not acted on:
+        the operator side stops and re-engages when it is false)."""
 
     # --- inputs ------------------------------------------------------------------------
     def estop(self, now: float, reason: str = "") -> None:
@@ -250,6 +253,7 @@ class SafetyChain:
             self._handover = True
         self.lease_holder, self._lease_seen, self._last_seq = msg.commander, now, msg.header.seq
         self._target, self._target_time = clamped, now
+        self.commander_armed = msg.armed
         return True
 
     def _invalid(self, now: float, msg: JointTargets, q: np.ndarray) -> str:

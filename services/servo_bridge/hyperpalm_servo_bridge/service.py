@@ -179,7 +179,14 @@ class ServoBridgeService(Service):
         layer, reason = self.chain.layer(now)
         c = self.chain.counters
         chain = self.chain
-        state = (layer, chain.estopped, self.torque_on, chain.lease_holder, chain.latch_id)
+        state = (
+            layer,
+            chain.estopped,
+            self.torque_on,
+            chain.lease_holder,
+            chain.latch_id,
+            chain.commander_armed,
+        )
         if state == self._published_state and now < self._next_state:
             return
         self._published_state, self._next_state = state, now + self.settings.safety_period_s
@@ -195,6 +202,7 @@ class ServoBridgeService(Service):
                 rejected=c.rejected + c.lease_refused,
                 clamped=c.clamped,
                 latch_id=self.chain.latch_id,
+                commander_armed=self.chain.commander_armed,
             ),
         )
 

@@ -231,3 +231,14 @@ def test_the_bridge_answers_clock_queries_with_its_own_clock() -> None:
     reply = rig.bus.query(keys.clock_query_key("hp1"), ClockReply)
     assert reply is not None and before <= reply.header.stamp_ns <= time.time_ns()
     assert reply.header.source == "servo_bridge"
+
+
+def test_safety_state_says_whether_the_commander_obeys_motion() -> None:
+    rig = Rig()
+    rig.run(60, STAND)
+    assert rig.bus.messages(keys.SAFETY_STATE)[-1].commander_armed is True
+    header = rig.header()
+    waiting = JointTargets(header=header, positions_rad=list(STAND), commander="gait", armed=False)
+    rig.bus.publish(keys.JOINT_TARGETS, waiting)
+    rig.run(1)
+    assert rig.bus.messages(keys.SAFETY_STATE)[-1].commander_armed is False
