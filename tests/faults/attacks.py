@@ -79,10 +79,17 @@ class Operator:
             )
             self.r.operator_bus.publish(keys.BODY_COMMAND, cmd)
 
-    def engage(self, stop_s: float = 0.5) -> None:
-        """A stop (what arms the gait once the robot is ready), then motion again."""
+    def engage(self, stop_s: float = 0.5, timeout_s: float = 30.0) -> None:
+        """Stops until the bridge says the gait obeys motion again (a stop is what arms it
+        once the robot is ready; modes does the same), then motion again."""
         self.stop = True
         time.sleep(stop_s)
+
+        def armed() -> bool:
+            last = self.r.safety.last(keys.SAFETY_STATE)
+            return last is not None and last[1].ready and last[1].commander_armed
+
+        wait_for(armed, timeout_s=timeout_s)
         self.stop = False
 
     def close(self) -> None:

@@ -12,10 +12,12 @@ def test_short_soak_no_lost_safety_messages_no_growth() -> None:
     pytest.importorskip("mujoco")
     for name in ("hyperpalm_camera", "hyperpalm_gesture", "hyperpalm_pose", "hyperpalm_modes"):
         pytest.importorskip(name)
-    out = soak.run(duration_s=60.0, estop_period_s=10.0)
+    # An e-stop every 25 s: after each reset the robot drives only on the demo hand's next
+    # fresh Open, and the ~21 s demo loop must get one in between.
+    out = soak.run(duration_s=60.0, estop_period_s=25.0)
     assert out["dead"] == {}
     estop = out["estop"]
-    assert isinstance(estop, dict) and estop["sent"] >= 4
+    assert isinstance(estop, dict) and estop["sent"] >= 2
     assert estop["latched"] == estop["sent"] and estop["reset_cleared"] == estop["sent"], estop
     bridge = out["bridge_messages"]
     assert isinstance(bridge, dict) and bridge["received"] > 1000

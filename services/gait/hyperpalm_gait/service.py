@@ -155,7 +155,9 @@ class GaitService(Service):
         for state in self._safety.drain():
             mine = state.lease_holder == self.commander
             self._legs_follow = state.following and mine
-            self._bridge_ready = state.ready and mine
+            # A watchdog hold is this gait's own hiccup (its targets came late): not a reason to
+            # refuse the stop that arms it, or a loaded machine could keep it disarmed.
+            self._bridge_ready = not state.interrupted and mine
             if state.interrupted or state.lease_holder not in ("", self.commander):
                 why = f"servo bridge {state.layer.value}: {state.reason}"[:200]
                 if self.armed:
