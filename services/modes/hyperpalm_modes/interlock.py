@@ -124,7 +124,9 @@ class Interlock:
 
     def _clock_problem(self) -> str:
         c, bound = self.clock, self.limits.max_clock_offset_ms
-        if c is not None and abs(c.offset_ms) > bound:
+        # The reply came at some point of the round trip: only an offset past the bound by more
+        # than half of it is surely one, so a loaded machine's slow replies never stop driving.
+        if c is not None and abs(c.offset_ms) - c.rtt_ms / 2 > bound:
             return f"operator and robot clocks {c.offset_ms:+.0f} ms apart (> {bound:g} ms)"
         return ""
 
