@@ -34,6 +34,7 @@ from hyperpalm_schemas import (
     DecodeError,
     EStop,
     EStopReset,
+    HandPose,
     Header,
     Health,
     JointTargets,
@@ -53,6 +54,8 @@ class Soak:
     rss_mb: dict[str, list[tuple[float, float]]] = field(default_factory=lambda: defaultdict(list))
     health: dict[str, Health] = field(default_factory=dict)
     latency_ms: list[tuple[float, float]] = field(default_factory=list)
+    pose_latency_ms: list[tuple[float, float]] = field(default_factory=list)
+    """Camera frame -> hand pose: every frame, whether or not modes is driving."""
     bridge_seqs: list[int] = field(default_factory=list)
     seq_topics: dict[int, list[str]] = field(default_factory=lambda: defaultdict(list))
     estops_sent: int = 0
@@ -84,6 +87,13 @@ def watch(s: Soak, r) -> None:  # type: ignore[no-untyped-def]
             with s.lock:
                 s.latency_ms.append((s.t(), (now - m.header.origin_stamp_ns) / 1e6))
 
+    def on_pose(_k: str, p: bytes) -> None:
+        now = time.time_ns()
+        m = decode(p, HandPose)
+        if m.header.origin_stamp_ns:
+            with s.lock:
+                s.pose_latency_ms.append((s.t(), (now - m.header.origin_stamp_ns) / 1e6))
+
     def on_bridge(topic: keys.Topic[Message]):  # type: ignore[no-untyped-def]
         def handler(_k: str, p: bytes) -> None:
             h = decode(p, topic.message).header
@@ -103,6 +113,7 @@ def watch(s: Soak, r) -> None:  # type: ignore[no-untyped-def]
     bus = r.robot_bus
     bus.subscribe_raw(keys.HEALTH.pattern(ROBOT), on_health)
     bus.subscribe_raw(keys.JOINT_TARGETS.pattern(ROBOT), on_targets)
+    bus.subscribe_raw(keys.HAND_POSE.pattern(ROBOT), on_pose)
     bus.subscribe_raw(keys.BODY_COMMAND.pattern(ROBOT), on_command)
     for topic in (*BRIDGE_KEYS, keys.HEALTH):
         pattern = topic.key(ROBOT, service="servo_bridge") if topic.params else topic.pattern(ROBOT)
@@ -165,6 +176,13 @@ def report(s: Soak) -> dict[str, object]:
     lat_first = minute_stats(s.latency_ms, window, 2 * window)
     lat_last = minute_stats(s.latency_ms, end - window, end + 60)
     lat = np.array([v for _, v in s.latency_ms]) if s.latency_ms else np.zeros(1)
+    pose = np.array([v for _, v in s.pose_latency_ms]) if s.pose_latency_ms else np.zeros(1)
+    out["pose_latency_ms"] = {
+        "first_window_median": minute_stats(s.pose_latency_ms, window, 2 * window),
+        "last_window_median": minute_stats(s.pose_latency_ms, end - window, end + 60),
+        "p50": round(float(np.percentile(pose, 50)), 1),
+        "samples": len(s.pose_latency_ms),
+    }
     out["e2e_latency_ms"] = {
         "first_window_median": None if lat_first is None else round(lat_first, 1),
         "last_window_median": None if lat_last is None else round(lat_last, 1),
