@@ -7,12 +7,13 @@ RUN pip install --no-cache-dir 'uv>=0.4,<1'
 WORKDIR /src
 COPY schemas schemas
 COPY runtime runtime
+COPY tools tools
 COPY services/camera services/camera
 COPY services/gesture services/gesture
 COPY services/pose services/pose
 COPY services/modes services/modes
 COPY services/console services/console
-RUN uv pip install --system --no-cache ./schemas ./runtime './services/camera[realsense]' \
+RUN uv pip install --system --no-cache ./schemas ./runtime ./tools './services/camera[realsense]' \
     ./services/gesture ./services/pose ./services/modes ./services/console
 # The hand model is built from the mediapipe 0.10.21 wheel at image build time, never at run time.
 RUN python -m hyperpalm_gesture.model_bundle

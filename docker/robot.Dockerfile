@@ -14,4 +14,5 @@ COPY services/camera services/camera
 RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./services/gait \
     './services/servo_bridge[pca9685,dynamixel,imu]' ./services/camera
 WORKDIR /app
-CMD ["hyperpalm", "keys"]
+# No tools here (no `hyperpalm` command, mcap or cryptography): compose names each command.
+CMD ["python", "-m", "hyperpalm_gait"]

@@ -1,4 +1,4 @@
-"""The robot side installs and runs without mediapipe, onnxruntime or opencv."""
+"""The robot side installs and runs without mediapipe, onnxruntime, opencv or the tools."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from hyperpalm_schemas import keys
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parent.parent
 ROBOT_SIDE = ["schemas", "runtime", "robot", "services/gait", "services/servo_bridge"]
-OPERATOR_ONLY = ["mediapipe", "onnxruntime", "cv2"]
+OPERATOR_ONLY = ["mediapipe", "onnxruntime", "cv2", "hyperpalm_tools", "mcap", "cryptography"]
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,8 @@ from collections.abc import Callable, Iterator
 
 import zenoh
 
-from hyperpalm_runtime.router import router_config
 from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_runtime.zenoh_bus import router_config
 
 
 def free_port() -> int:

@@ -47,6 +47,15 @@ def zenoh_config(settings: RuntimeSettings) -> zenoh.Config:
     return conf
 
 
+def router_config(listen: list[str]) -> zenoh.Config:
+    """A router listening on these endpoints, multicast scouting off."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"router"')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("listen/endpoints", json.dumps(listen))
+    return conf
+
+
 def _qos(robot: str, key: str) -> dict[str, Any]:
     """Events (e-stop, resets, safety and mode state) must not be dropped under congestion and
     overtake the frames; streams keep Zenoh's drop-when-congested, as a newer value follows."""

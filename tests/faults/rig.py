@@ -24,7 +24,6 @@ from typing import Any
 
 from proxy import LinkProxy
 
-from hyperpalm_runtime.launcher import BY_NAME, Launcher, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
@@ -37,6 +36,7 @@ from hyperpalm_schemas import (
     decode,
     keys,
 )
+from hyperpalm_tools.launcher import BY_NAME, Launcher, port_open
 
 ROBOT = "hp1"
 OPERATOR_SIDE = ("camera", "gesture", "pose", "modes")
@@ -236,7 +236,7 @@ class Rig:
             path = router_file(self.dir, "robot", self.robot_port, [])
         else:
             path = router_file(self.dir, "operator", self.operator_port, [self.proxy.endpoint])
-        argv = [sys.executable, "-m", "hyperpalm_runtime", "router", "--config", str(path)]
+        argv = [sys.executable, "-m", "hyperpalm_tools", "router", "--config", str(path)]
         self.launchers[side].start(f"router_{side}", argv)
         port = self.robot_port if side == "robot" else self.operator_port
         assert wait_for(lambda: port_open("127.0.0.1", port), timeout_s=20), f"{side} router"

@@ -11,7 +11,6 @@ import time
 import numpy as np
 import pytest
 
-from hyperpalm_runtime.launcher import BY_NAME, PROFILES, Launcher, installed
 from hyperpalm_runtime.testing import loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import (
@@ -26,6 +25,7 @@ from hyperpalm_schemas import (
     keys,
 )
 from hyperpalm_schemas.samples import examples
+from hyperpalm_tools.launcher import BY_NAME, PROFILES, Launcher, installed
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

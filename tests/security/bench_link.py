@@ -16,11 +16,11 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from hyperpalm_runtime.security.loopback import LoopbackLink, secure_loopback
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import loopback_router, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import keys
+from hyperpalm_tools.security.loopback import LoopbackLink, secure_loopback
 
 ROBOT = "hp1"
 CMD, ECHO = keys.BODY_COMMAND.key(ROBOT), keys.JOINT_STATES.key(ROBOT)

@@ -4,7 +4,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from hyperpalm_runtime.security.loopback import LoopbackLink, secure_loopback
+from hyperpalm_tools.security.loopback import LoopbackLink, secure_loopback
 
 
 @pytest.fixture(scope="module")

@@ -12,13 +12,13 @@ import zenoh
 from cryptography import x509
 from cryptography.exceptions import InvalidSignature
 
-from hyperpalm_runtime.cli import main
-from hyperpalm_runtime.launcher import SERVICES
-from hyperpalm_runtime.security.certs import common_name, write_cert_set
-from hyperpalm_runtime.security.link_config import access_control, control_keys
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import zenoh_config
 from hyperpalm_schemas import keys
+from hyperpalm_tools.cli import main
+from hyperpalm_tools.launcher import SERVICES
+from hyperpalm_tools.security.certs import common_name, write_cert_set
+from hyperpalm_tools.security.link_config import access_control, control_keys
 
 
 def _cert(path: Path) -> x509.Certificate:

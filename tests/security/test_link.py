@@ -13,12 +13,6 @@ from typing import Any
 import pytest
 import zenoh
 
-from hyperpalm_runtime.launcher import port_open
-from hyperpalm_runtime.security.certs import write_cert_set
-from hyperpalm_runtime.security.commands import link_config
-from hyperpalm_runtime.security.link_config import CONTROL_TOPICS, write_config
-from hyperpalm_runtime.security.loopback import LoopbackLink as Link
-from hyperpalm_runtime.security.loopback import sample_message, send_routed
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
@@ -30,6 +24,12 @@ from hyperpalm_schemas.robot import (
     SafetyLayer,
     SafetyState,
 )
+from hyperpalm_tools.launcher import port_open
+from hyperpalm_tools.security.certs import write_cert_set
+from hyperpalm_tools.security.commands import link_config
+from hyperpalm_tools.security.link_config import CONTROL_TOPICS, write_config
+from hyperpalm_tools.security.loopback import LoopbackLink as Link
+from hyperpalm_tools.security.loopback import sample_message, send_routed
 
 pytestmark = pytest.mark.integration
 ROBOT = "hp1"
@@ -141,7 +141,7 @@ def test_router_command_runs_the_robot_config(link: Link, tmp_path: Path) -> Non
         "robot", link.certs.directory, "localhost", tls_port, "127.0.0.1", [local]
     )
     robot_file = write_config(tmp_path / "robot.json5", conf, "robot")
-    cmd = [sys.executable, "-m", "hyperpalm_runtime", "router", "--config", str(robot_file)]
+    cmd = [sys.executable, "-m", "hyperpalm_tools", "router", "--config", str(robot_file)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     robot_side = operator = observer = None
     try:

@@ -18,15 +18,15 @@ from typing import Any
 import pytest
 import zenoh
 
-from hyperpalm_runtime.security.commands import link_config
-from hyperpalm_runtime.security.link_config import write_config
-from hyperpalm_runtime.security.loopback import LoopbackLink, sample_message, send_routed
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import keys
 from hyperpalm_schemas.control import ModeState
 from hyperpalm_schemas.keys import Topic
+from hyperpalm_tools.security.commands import link_config
+from hyperpalm_tools.security.link_config import write_config
+from hyperpalm_tools.security.loopback import LoopbackLink, sample_message, send_routed
 
 pytestmark = pytest.mark.integration
 ROBOT = "hp1"

@@ -7,10 +7,10 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from hyperpalm_runtime.security.loopback import LoopbackLink, send_routed
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import EStopReset, Header, keys
+from hyperpalm_tools.security.loopback import LoopbackLink, send_routed
 
 service = pytest.importorskip("hyperpalm_servo_bridge.service")
 settings_mod = pytest.importorskip("hyperpalm_servo_bridge.settings")

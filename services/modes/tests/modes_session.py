@@ -16,7 +16,6 @@ import numpy as np
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_runtime.bus import MemoryBus
-from hyperpalm_runtime.mcap_io import McapRecorder, Recorded, read_recording
 from hyperpalm_schemas import (
     MESSAGE_TYPES,
     BodyCommand,
@@ -36,6 +35,7 @@ from hyperpalm_schemas import (
     peek_type,
 )
 from hyperpalm_schemas.rotations import axis_angle_to_quat, quat_multiply
+from hyperpalm_tools.mcap_io import McapRecorder, Recorded, read_recording
 
 FIXTURE = Path(__file__).parent / "data" / "session.mcap"
 T0 = 1_765_000_000_000_000_000

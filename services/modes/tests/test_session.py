@@ -20,10 +20,10 @@ from modes_session import (
 
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
-from hyperpalm_runtime.mcap_io import Recorded, read_recording, replay
 from hyperpalm_runtime.service import ServiceRunner
 from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for
 from hyperpalm_schemas import ModeState, keys
+from hyperpalm_tools.mcap_io import Recorded, read_recording, replay
 
 
 def test_committed_recording_is_the_scripted_session() -> None:

@@ -8,13 +8,13 @@ import math
 import pytest
 
 from hyperpalm_runtime import MemoryBus
-from hyperpalm_runtime.bench import preemption_from, steal_percent, summarise
-from hyperpalm_runtime.bench_collect import Collector, HealthSample, Recording, Seen
-from hyperpalm_runtime.bench_floor import floor_latencies_ms
-from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_runtime.bench_report import STAGES, backlog, frame_latencies
 from hyperpalm_schemas import HandLandmarks, Header, JointTargets, keys
 from hyperpalm_schemas.samples import topic_examples
+from hyperpalm_tools.bench import preemption_from, steal_percent, summarise
+from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
+from hyperpalm_tools.bench_floor import floor_latencies_ms
+from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
+from hyperpalm_tools.bench_report import STAGES, backlog, frame_latencies
 
 MS = 1_000_000
 
@@ -134,7 +134,7 @@ def test_collector_records_headers_of_real_payloads() -> None:
 def test_short_bench_reports_every_stage_with_finite_numbers(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from hyperpalm_runtime.bench import run_bench
+    from hyperpalm_tools.bench import run_bench
 
     # The test checks the report's shape; the interlock's rate and latency bounds would keep
     # modes from driving at all on a loaded machine, leaving the robot stages empty.

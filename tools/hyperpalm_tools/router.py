@@ -2,22 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import signal
 import threading
 
 import zenoh
 
+from hyperpalm_runtime.zenoh_bus import router_config
+
 log = logging.getLogger("hyperpalm.router")
-
-
-def router_config(listen: list[str]) -> zenoh.Config:
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"router"')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    conf.insert_json5("listen/endpoints", json.dumps(listen))
-    return conf
 
 
 def run_router(listen: list[str], config_file: str | None = None) -> None:

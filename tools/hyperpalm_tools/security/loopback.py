@@ -13,9 +13,6 @@ from typing import Any
 
 import zenoh
 
-from hyperpalm_runtime.security.certs import CertSet, write_cert_set
-from hyperpalm_runtime.security.commands import link_config
-from hyperpalm_runtime.security.link_config import tls_endpoint, write_config
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
@@ -26,6 +23,9 @@ from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.keys import Topic
 from hyperpalm_schemas.robot import JOINT_NAMES, EStop, EStopReset, JointTargets
 from hyperpalm_schemas.samples import examples
+from hyperpalm_tools.security.certs import CertSet, write_cert_set
+from hyperpalm_tools.security.commands import link_config
+from hyperpalm_tools.security.link_config import tls_endpoint, write_config
 
 
 @dataclass

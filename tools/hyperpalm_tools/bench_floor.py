@@ -7,7 +7,7 @@ SCHED_FIFO) as the real services. What it takes a frame to become joint targets 
 any pipeline of this shape pays before doing any work; the bench reports its own numbers
 against it. The relays use the robot id ``floor``, so they never mix with the pipeline's keys.
 
-``python -m hyperpalm_runtime.bench_floor <role>``: role 0 is the source, 1-4 the relays.
+``python -m hyperpalm_tools.bench_floor <role>``: role 0 is the source, 1-4 the relays.
 """
 
 from __future__ import annotations
@@ -19,14 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_runtime.bench_collect import Seen
-from hyperpalm_runtime.bench_report import first_by_origin
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import ColorFrame, JointTargets, Message, keys
 from hyperpalm_schemas.keys import Topic
 from hyperpalm_schemas.samples import examples
+from hyperpalm_tools.bench_collect import Seen
+from hyperpalm_tools.bench_report import first_by_origin
 
 ROBOT = "floor"
 CHAIN: tuple[Topic[Any], ...] = (

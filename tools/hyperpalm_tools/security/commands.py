@@ -7,8 +7,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hyperpalm_runtime.security.certs import DEFAULT_DAYS, common_name, write_cert_set
-from hyperpalm_runtime.security.link_config import (
+from hyperpalm_schemas import keys
+from hyperpalm_tools.security.certs import DEFAULT_DAYS, common_name, write_cert_set
+from hyperpalm_tools.security.link_config import (
     LINK_PORT,
     LOCAL_ROUTER,
     TlsFiles,
@@ -17,7 +18,6 @@ from hyperpalm_runtime.security.link_config import (
     tls_endpoint,
     write_config,
 )
-from hyperpalm_schemas import keys
 
 ROLES = ("robot", "operator", "observer")
 

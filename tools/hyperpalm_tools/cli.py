@@ -11,9 +11,9 @@ import threading
 import time
 from pathlib import Path
 
-from hyperpalm_runtime.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
+from hyperpalm_tools.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
 
 DEFAULT_ROUTER = ("127.0.0.1", 7447)
 
@@ -43,7 +43,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
 
 
 def cmd_echo(args: argparse.Namespace) -> int:
-    from hyperpalm_runtime.mcap_io import summarise
+    from hyperpalm_tools.mcap_io import summarise
 
     bus = _bus()
     last: dict[str, float] = {}
@@ -66,7 +66,7 @@ def cmd_echo(args: argparse.Namespace) -> int:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from hyperpalm_runtime.mcap_io import McapRecorder
+    from hyperpalm_tools.mcap_io import McapRecorder
 
     bus = _bus()
     with open(args.file, "wb") as f:
@@ -81,7 +81,7 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hyperpalm_runtime.mcap_io import read_recording, replay
+    from hyperpalm_tools.mcap_io import read_recording, replay
 
     messages = list(read_recording(Path(args.file), args.keys))
     bus = _bus()
@@ -104,7 +104,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_router(args: argparse.Namespace) -> int:
-    from hyperpalm_runtime.router import run_router
+    from hyperpalm_tools.router import run_router
 
     run_router(args.listen, args.config)
     return 0
@@ -119,7 +119,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _launch(names: list[str], env: dict[str, str], router: bool) -> Launcher:
     launcher = Launcher(env)
     if router and not port_open(*DEFAULT_ROUTER):
-        launcher.start("router", [sys.executable, "-m", "hyperpalm_runtime", "router"])
+        launcher.start("router", [sys.executable, "-m", "hyperpalm_tools", "router"])
         for _ in range(50):
             if port_open(*DEFAULT_ROUTER):
                 break
@@ -148,7 +148,7 @@ def cmd_up(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from hyperpalm_runtime.demo_monitor import DemoMonitor
+    from hyperpalm_tools.demo_monitor import DemoMonitor
 
     env = {
         "HYPERPALM_CAMERA_DRIVER": os.environ.get("HYPERPALM_CAMERA_DRIVER", "demo"),
@@ -231,10 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_replay)
 
-    from hyperpalm_runtime.security.commands import add_parsers as add_security_parsers
+    from hyperpalm_tools.security.commands import add_parsers as add_security_parsers
 
     add_security_parsers(sub)
-    from hyperpalm_runtime.bench import add_parser as add_bench_parser
+    from hyperpalm_tools.bench import add_parser as add_bench_parser
 
     add_bench_parser(sub)
     return parser

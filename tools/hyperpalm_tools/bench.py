@@ -21,13 +21,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hyperpalm_runtime import bench_floor
-from hyperpalm_runtime import bench_report as br
-from hyperpalm_runtime.bench_collect import Collector, Recording
-from hyperpalm_runtime.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_runtime.launcher import BY_NAME, Launcher, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import keys
+from hyperpalm_tools import bench_floor
+from hyperpalm_tools import bench_report as br
+from hyperpalm_tools.bench_collect import Collector, Recording
+from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
+from hyperpalm_tools.launcher import BY_NAME, Launcher, port_open
 
 PIPELINE = ("camera", "gesture", "pose", "modes", "gait", "servo_bridge")
 READY_TOPICS = (keys.LANDMARKS.name, keys.JOINT_TARGETS.name, keys.JOINT_STATES.name)
@@ -198,7 +198,7 @@ def run_bench(
     collector: Collector | None = None
     try:
         router = launcher.start(
-            "router", [sys.executable, "-m", "hyperpalm_runtime", "router", "--listen", endpoint]
+            "router", [sys.executable, "-m", "hyperpalm_tools", "router", "--listen", endpoint]
         )
         _wait(  # a loaded machine can take tens of seconds to start Python + zenoh
             lambda: port_open("127.0.0.1", port) or router.poll() is not None,
@@ -264,7 +264,7 @@ def measure_floor(
         names = []
         for role in reversed(range(bench_floor.HOPS + 1)):  # the sink end first
             name = f"floor{role}"
-            argv = [sys.executable, "-m", "hyperpalm_runtime.bench_floor", str(role)]
+            argv = [sys.executable, "-m", "hyperpalm_tools.bench_floor", str(role)]
             launcher.start(name, [*argv, "--fps", str(fps)])
             names.append(name)
         _wait(lambda: len(targets) > 0, 60.0, "the floor chain did not deliver")

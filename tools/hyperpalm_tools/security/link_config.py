@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hyperpalm_runtime.launcher import SERVICES
 from hyperpalm_schemas import keys
+from hyperpalm_tools.launcher import SERVICES
 
 LINK_PORT = 7448
 LOCAL_ROUTER = "tcp/127.0.0.1:7447"

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_runtime.bench_collect import HealthSample, Recording, Seen
 from hyperpalm_schemas import keys
+from hyperpalm_tools.bench_collect import HealthSample, Recording, Seen
 
 GOAL_E2E_P99_MS = 60.0
 GOAL_OVERHEAD_P99_MS = 5.0

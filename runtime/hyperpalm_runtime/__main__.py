@@ -1,5 +1,0 @@
-import sys
-
-from hyperpalm_runtime.cli import main
-
-sys.exit(main())
