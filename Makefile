@@ -63,7 +63,7 @@ fmt:
 	$(RUN) ruff check --fix .
 
 typecheck:
-	$(RUN) mypy schemas runtime robot services tools tests
+	$(RUN) mypy schemas runtime robot libs services tools tests
 
 ## schemas: re-export the JSON schema snapshot after a deliberate message change
 schemas:

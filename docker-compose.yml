@@ -88,7 +88,7 @@ services:
 
   robot_camera:
     <<: *robot
-    command: ["python", "-m", "hyperpalm_camera.robot_camera"]
+    command: ["python", "-m", "hyperpalm_robot_camera"]
     devices:
       - /dev/video0:/dev/video0
     environment:

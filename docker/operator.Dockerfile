@@ -8,12 +8,14 @@ WORKDIR /src
 COPY schemas schemas
 COPY runtime runtime
 COPY tools tools
+COPY libs/camera_drivers libs/camera_drivers
 COPY services/camera services/camera
 COPY services/gesture services/gesture
 COPY services/pose services/pose
 COPY services/modes services/modes
 COPY services/console services/console
-RUN uv pip install --system --no-cache ./schemas ./runtime ./tools './services/camera[realsense]' \
+RUN uv pip install --system --no-cache ./schemas ./runtime ./tools ./libs/camera_drivers \
+    './services/camera[realsense]' \
     ./services/gesture ./services/pose ./services/modes ./services/console
 # The hand model is built from the mediapipe 0.10.21 wheel at image build time, never at run time.
 RUN python -m hyperpalm_gesture.model_bundle

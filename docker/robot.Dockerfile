@@ -10,9 +10,11 @@ COPY runtime runtime
 COPY robot robot
 COPY services/gait services/gait
 COPY services/servo_bridge services/servo_bridge
-COPY services/camera services/camera
-RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./services/gait \
-    './services/servo_bridge[pca9685,dynamixel,imu]' ./services/camera
+COPY libs/camera_drivers libs/camera_drivers
+COPY services/robot_camera services/robot_camera
+RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./libs/camera_drivers \
+    ./services/gait './services/servo_bridge[pca9685,dynamixel,imu]' \
+    './services/robot_camera[webcam]'
 WORKDIR /app
 # No tools here (no `hyperpalm` command, mcap or cryptography): compose names each command.
 CMD ["python", "-m", "hyperpalm_gait"]

@@ -15,7 +15,15 @@ from hyperpalm_schemas import keys
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 ROOT = Path(__file__).resolve().parent.parent
-ROBOT_SIDE = ["schemas", "runtime", "robot", "services/gait", "services/servo_bridge"]
+ROBOT_SIDE = [
+    "schemas",
+    "runtime",
+    "robot",
+    "libs/camera_drivers",
+    "services/gait",
+    "services/servo_bridge",
+    "services/robot_camera",
+]
 OPERATOR_ONLY = ["mediapipe", "onnxruntime", "cv2", "hyperpalm_tools", "mcap", "cryptography"]
 
 
@@ -40,6 +48,7 @@ def test_robot_side_has_no_operator_packages(slim_python: Path) -> None:
     code = (
         "import importlib.util, sys\n"
         "import hyperpalm_gait.service, hyperpalm_servo_bridge.service, hyperpalm_robot\n"
+        "import hyperpalm_robot_camera.service\n"
         f"bad = [m for m in {OPERATOR_ONLY!r} if importlib.util.find_spec(m)]\n"
         f"loaded = [m for m in sys.modules if m.split('.')[0] in {OPERATOR_ONLY!r}]\n"
         "assert not bad and not loaded, (bad, loaded)\n"

@@ -7,7 +7,6 @@ this module lazily from code that must work without it.
 
 from __future__ import annotations
 
-import io
 import os
 from typing import Any
 
@@ -135,16 +134,7 @@ class Camera:
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 80) -> bytes:
-    """JPEG bytes of an RGB image (MuJoCo renders RGB), with Pillow.
+    """JPEG bytes of a render (MuJoCo renders RGB), with the robot side's shared encoder."""
+    from hyperpalm_camera_drivers.jpeg import encode_jpeg as encode
 
-    One of two JPEG encoders, on purpose: this one serves the robot side, which installs no
-    OpenCV; the operator side's (``hyperpalm_console.video``) encodes BGR camera frames with the
-    OpenCV it already has, and scales them down for the browser.
-    """
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB").save(
-        buf, format="JPEG", quality=quality
-    )
-    return buf.getvalue()
+    return encode(rgb, quality, channels="rgb")

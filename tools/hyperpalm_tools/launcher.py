@@ -32,7 +32,7 @@ SERVICES: tuple[ServiceSpec, ...] = (
     ServiceSpec("console", "hyperpalm_console", "operator"),
     ServiceSpec("gait", "hyperpalm_gait", "robot"),
     ServiceSpec("servo_bridge", "hyperpalm_servo_bridge", "robot"),
-    ServiceSpec("robot_camera", "hyperpalm_camera.robot_camera", "robot"),
+    ServiceSpec("robot_camera", "hyperpalm_robot_camera", "robot"),
 )
 BY_NAME = {s.name: s for s in SERVICES}
 PROFILES: dict[str, tuple[str, ...]] = {

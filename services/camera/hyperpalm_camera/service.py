@@ -11,9 +11,10 @@ from __future__ import annotations
 import time
 from typing import ClassVar
 
-from hyperpalm_camera.capture import FrameSource
-from hyperpalm_camera.drivers.base import CameraDriver, Capture, create_driver
+from hyperpalm_camera.drivers.base import create_driver
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import CameraDriver, Capture
+from hyperpalm_camera_drivers.capture import FrameSource
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings

@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).parent))
-import fake_pyrealsense2 as fake_rs
-
 from hyperpalm_camera.drivers import base
-from hyperpalm_camera.drivers.base import CameraDriver
 from hyperpalm_camera.drivers.playback import PlaybackDriver
-from hyperpalm_camera.drivers.realsense import RealSenseDriver
-from hyperpalm_camera.drivers.webcam import WebcamDriver
 from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers import fake_realsense as fake_rs
+from hyperpalm_camera_drivers.base import CameraDriver
+from hyperpalm_camera_drivers.realsense import RealSenseDriver
+from hyperpalm_camera_drivers.webcam import WebcamDriver
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import keys
 from hyperpalm_schemas.control import InputSource
@@ -65,12 +62,12 @@ def test_camera_info_says_live_for_a_realsense() -> None:
     fake_rs.SDK.reset()
     fake_rs.SDK.devices = ["111"]
     s = CameraSettings(driver="realsense")
-    assert info_of(RealSenseDriver(s, rs=fake_rs), s) is LIVE
+    assert info_of(RealSenseDriver(s.device(), rs=fake_rs), s) is LIVE
 
 
 def test_camera_info_says_live_for_a_webcam() -> None:
     s = CameraSettings(driver="webcam")
-    drv = WebcamDriver(s, opener=lambda _i: OpenCapture(), sleep=lambda _s: None)
+    drv = WebcamDriver(s.device(), opener=lambda _i: OpenCapture(), sleep=lambda _s: None)
     assert info_of(drv, s) is LIVE
 
 

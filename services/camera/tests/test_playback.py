@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 import pytest
 
-from hyperpalm_camera.drivers.base import DriverUnavailable
 from hyperpalm_camera.drivers.playback import PlaybackDriver, list_frames
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import DriverUnavailable
 
 
 def folder(tmp_path: Path, n: int = 3, depth: bool = True) -> Path:

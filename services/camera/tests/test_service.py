@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from hyperpalm_camera.drivers import base
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, create_driver
-from hyperpalm_camera.drivers.webcam import WebcamDriver
+from hyperpalm_camera.drivers.base import create_driver
 from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import Capture, DriverUnavailable
+from hyperpalm_camera_drivers.webcam import WebcamDriver
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import HealthStatus, keys
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
@@ -199,7 +200,7 @@ def test_auto_on_a_webcam_is_healthy_and_live(monkeypatch: pytest.MonkeyPatch) -
             pass
 
     monkeypatch.setitem(
-        base._REGISTRY, "webcam", lambda s: WebcamDriver(s, opener=lambda _i: Cap())
+        base._REGISTRY, "webcam", lambda s: WebcamDriver(s.device(), opener=lambda _i: Cap())
     )
     bus = MemoryBus()
     svc = CameraService(bus, CameraSettings(driver="auto"), threaded=False)

@@ -44,8 +44,9 @@ class FrameGate:
 def encode_jpeg(image: np.ndarray, quality: int, max_width: int) -> bytes:
     """BGR pixels to JPEG, downscaled (keeping the aspect ratio) to at most max_width.
 
-    OpenCV, as the camera frames are BGR and the operator side has it; the robot side's
-    simulator encodes with Pillow instead (``hyperpalm_robot.sim.encode_jpeg``).
+    OpenCV, as the operator side has it and it is about twice as fast as Pillow here; the
+    robot side, which installs no OpenCV, encodes with Pillow
+    (``hyperpalm_camera_drivers.jpeg``).
     """
     h, w = image.shape[:2]
     if w > max_width:

@@ -1,4 +1,4 @@
-"""The driver interface and the registry that builds one from settings.
+"""The hand camera's driver registry, which builds one from settings.
 
 ``auto`` tries, in order: a RealSense (pyrealsense2 imports and a device is attached), then
 a webcam (the device node exists and opens). If neither opens it falls back to the demo
@@ -11,60 +11,21 @@ from __future__ import annotations
 import importlib
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import NamedTuple, Protocol
-
-import numpy as np
+from typing import NamedTuple
 
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import CameraDriver, DriverUnavailable
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.control import InputSource
 
 log = logging.getLogger("hyperpalm.camera")
 AUTO_ORDER = ("realsense", "webcam")
 AUTO_FALLBACK = "demo"
 
 
-@dataclass(frozen=True)
-class Capture:
-    """One frame: BGR pixels, depth in sensor units aligned to them (or None), capture stamp."""
-
-    color: np.ndarray
-    depth: np.ndarray | None
-    stamp_ns: int
-
-
-class DriverUnavailable(RuntimeError):
-    """The driver's SDK or device is missing; ``auto`` moves on to the next one."""
-
-
-class CameraDriver(Protocol):
-    """A frame source. ``paced`` sources return at once and the caller sets the rate.
-
-    ``input_source`` is the one statement of whether the frames show a real hand (``LIVE``)
-    or are made up or recorded (``SYNTHETIC``); the service puts it in every CameraInfo, and
-    real servos refuse commands derived from synthetic frames.
-    """
-
-    name: str
-    paced: bool
-    input_source: InputSource
-
-    def open(self) -> Intrinsics:
-        """Start streaming; raise DriverUnavailable if there is nothing to stream from."""
-        ...
-
-    def grab(self) -> Capture | None:
-        """The next frame; None on a timeout or while the device is gone."""
-        ...
-
-    def close(self) -> None: ...
-
-
 Factory = Callable[[CameraSettings], CameraDriver]
 _FACTORIES: dict[str, str] = {
-    "realsense": "hyperpalm_camera.drivers.realsense",
-    "webcam": "hyperpalm_camera.drivers.webcam",
+    "realsense": "hyperpalm_camera.drivers.devices",
+    "webcam": "hyperpalm_camera.drivers.devices",
     "playback": "hyperpalm_camera.drivers.playback",
     "demo": "hyperpalm_camera.drivers.demo",
 }

@@ -10,8 +10,9 @@ import time
 
 from hyperpalm_camera.demo_render import DemoRenderer, load_photos
 from hyperpalm_camera.demo_script import DemoScript, Sample, load_script
-from hyperpalm_camera.drivers.base import Capture, register
+from hyperpalm_camera.drivers.base import register
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import Capture
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 

@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
-from hyperpalm_camera.fitting import fit_color, fit_depth, fit_of
+from hyperpalm_camera.drivers.base import register
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import Capture, DriverUnavailable
+from hyperpalm_camera_drivers.fitting import fit_color, fit_depth, fit_of
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 

@@ -1,4 +1,4 @@
-"""A stand-in for the slice of pyrealsense2 the driver uses, recording what it was asked."""
+"""A stand-in for the slice of pyrealsense2 the driver uses, recording what it was asked (tests)."""
 
 from __future__ import annotations
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hyperpalm_camera.capture import FrameSource, next_deadline
-from hyperpalm_camera.drivers.base import Capture
+from hyperpalm_camera_drivers.base import Capture
+from hyperpalm_camera_drivers.capture import FrameSource, next_deadline
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 

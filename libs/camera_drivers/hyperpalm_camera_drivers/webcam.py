@@ -9,9 +9,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
-from hyperpalm_camera.fitting import fit_color
-from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import CameraDevice, Capture, DriverUnavailable
+from hyperpalm_camera_drivers.fitting import fit_color
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
 from hyperpalm_schemas.control import InputSource
 
@@ -33,7 +32,7 @@ class WebcamDriver:
 
     def __init__(
         self,
-        settings: CameraSettings,
+        settings: CameraDevice,
         opener: Callable[[int], Any] = open_capture,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
@@ -89,8 +88,3 @@ class WebcamDriver:
             self._cap.release()
         self._cap = None
         self._failures = 0
-
-
-@register("webcam")
-def make(settings: CameraSettings) -> WebcamDriver:
-    return WebcamDriver(settings)

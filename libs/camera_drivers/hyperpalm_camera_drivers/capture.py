@@ -11,7 +11,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from hyperpalm_camera.drivers.base import CameraDriver, Capture
+from hyperpalm_camera_drivers.base import CameraDriver, Capture
 
 log = logging.getLogger("hyperpalm.camera")
 

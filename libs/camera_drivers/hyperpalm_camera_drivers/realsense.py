@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, register
-from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import CameraDevice, Capture, DriverUnavailable
 from hyperpalm_schemas.camera_model import Intrinsics
 from hyperpalm_schemas.control import InputSource
 
@@ -40,15 +39,17 @@ class RealSenseDriver:
 
     def __init__(
         self,
-        settings: CameraSettings,
+        settings: CameraDevice,
         rs: Any | None = None,
         with_depth: bool = True,
+        hole_filling: bool = False,
         sleep: Callable[[float], None] = time.sleep,
         monotonic: Callable[[], float] = time.monotonic,
     ) -> None:
         self.settings = settings
         self._rs = rs
         self.with_depth = with_depth
+        self.hole_filling = hole_filling
         self._sleep = sleep
         self._monotonic = monotonic
         self._pipe: Any = None
@@ -73,13 +74,16 @@ class RealSenseDriver:
         return self._rs
 
     def open(self) -> Intrinsics:
-        rs = self._sdk()
         serials = self.serials()
         if not serials:
             raise DriverUnavailable("no RealSense device attached")
         if self.settings.serial and self.settings.serial not in serials:
             raise DriverUnavailable(f"RealSense {self.settings.serial} not among {serials}")
-        self._serial = self.settings.serial or serials[0]
+        return self._start(self.settings.serial or serials[0])
+
+    def _start(self, serial: str) -> Intrinsics:
+        rs = self._sdk()
+        self._serial = serial
         s = self.settings
         fps = round(s.fps)
         cfg = rs.config()
@@ -94,7 +98,7 @@ class RealSenseDriver:
         if self.with_depth:
             scale = float(profile.get_device().first_depth_sensor().get_depth_scale())
             self._align = rs.align(rs.stream.color)
-            self._holes = rs.hole_filling_filter() if s.hole_filling else None
+            self._holes = rs.hole_filling_filter() if self.hole_filling else None
         self._pipe = pipe
         self.intrinsics = Intrinsics(
             width=int(color.width),
@@ -150,14 +154,7 @@ class RealSenseDriver:
                 self._serial = serials[0]
             if self._serial not in serials:
                 return False
-            wanted, self.settings = (
-                self.settings,
-                self.settings.model_copy(update={"serial": self._serial}),
-            )
-            try:
-                self.open()
-            finally:
-                self.settings = wanted
+            self._start(self._serial)
         except (RuntimeError, DriverUnavailable) as exc:
             log.info("RealSense reconnect failed: %s", exc)
             self._drop()
@@ -173,8 +170,3 @@ class RealSenseDriver:
 
     def close(self) -> None:
         self._drop()
-
-
-@register("realsense")
-def make(settings: CameraSettings) -> RealSenseDriver:
-    return RealSenseDriver(settings)

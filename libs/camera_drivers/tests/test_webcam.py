@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
-from hyperpalm_camera.drivers.base import DriverUnavailable
-from hyperpalm_camera.drivers.webcam import WebcamDriver
-from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import CameraDevice, DriverUnavailable
+from hyperpalm_camera_drivers.webcam import WebcamDriver
 
 
 class FakeCapture:
@@ -34,14 +34,14 @@ class FakeCapture:
         self.released = True
 
 
-def make(caps: list[FakeCapture], **kw: object) -> tuple[WebcamDriver, list[int]]:
+def make(caps: list[FakeCapture], **kw: Any) -> tuple[WebcamDriver, list[int]]:
     opened: list[int] = []
 
     def opener(index: int) -> FakeCapture:
         opened.append(index)
         return caps.pop(0)
 
-    settings = CameraSettings(driver="webcam", **kw)
+    settings = CameraDevice(**kw)
     return WebcamDriver(settings, opener=opener, sleep=lambda _s: None), opened
 
 

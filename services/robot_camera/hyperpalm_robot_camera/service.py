@@ -1,6 +1,6 @@
 """The robot's front camera: JPEG frames on ``keys.ROBOT_CAMERA`` from a USB or RealSense camera.
 
-Runs on the robot as its own process: ``python -m hyperpalm_camera.robot_camera``. (The sim
+Runs on the robot as its own process: ``python -m hyperpalm_robot_camera``. (The sim
 renderer's frames are published by the servo bridge's sim driver instead.) It sends no
 CameraInfo: that key is the hand camera's, whose ``input_source`` says whether commands come
 from a real hand, and this camera's frames feed no command.
@@ -11,14 +11,12 @@ from __future__ import annotations
 import logging
 from typing import ClassVar
 
-import cv2
 import numpy as np
 
-from hyperpalm_camera.capture import FrameSource
-from hyperpalm_camera.drivers.base import CameraDriver, DriverUnavailable
-from hyperpalm_camera.drivers.realsense import RealSenseDriver
-from hyperpalm_camera.drivers.webcam import WebcamDriver
-from hyperpalm_camera.settings import RobotCameraSettings
+from hyperpalm_camera_drivers.base import CameraDriver, DriverUnavailable
+from hyperpalm_camera_drivers.capture import FrameSource
+from hyperpalm_camera_drivers.jpeg import encode_jpeg
+from hyperpalm_robot_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
@@ -28,19 +26,16 @@ from hyperpalm_schemas.camera import ColorFrame
 log = logging.getLogger("hyperpalm.robot_camera")
 
 
-def encode_jpeg(image: np.ndarray, quality: int) -> np.ndarray:
-    """JPEG bytes of a BGR image, as a uint8 array."""
-    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise ValueError("JPEG encoding failed")
-    return np.asarray(buf, dtype=np.uint8).reshape(-1)
-
-
 def make_driver(settings: RobotCameraSettings) -> CameraDriver:
-    cam = settings.as_camera()
+    """The configured device; its module is imported only when chosen, as the webcam's needs
+    OpenCV (the ``webcam`` extra) and the RealSense's needs pyrealsense2 (``realsense``)."""
     if settings.driver == "realsense":
-        return RealSenseDriver(cam, with_depth=False)
-    return WebcamDriver(cam)
+        from hyperpalm_camera_drivers.realsense import RealSenseDriver
+
+        return RealSenseDriver(settings.device(), with_depth=False)
+    from hyperpalm_camera_drivers.webcam import WebcamDriver
+
+    return WebcamDriver(settings.device())
 
 
 class RobotCameraService(Service):
@@ -76,12 +71,13 @@ class RobotCameraService(Service):
             return
         self._last_ns = capture.stamp_ns
         h, w = capture.color.shape[:2]
+        jpeg = encode_jpeg(capture.color, self.settings.jpeg_quality)
         header = self.header(capture.stamp_ns).model_copy(update={"stamp_ns": capture.stamp_ns})
         self.bus.publish(
             keys.ROBOT_CAMERA,
             ColorFrame(
                 header=header, camera=self.settings.name, encoding="jpeg", width=w, height=h,
-                jpeg=encode_jpeg(capture.color, self.settings.jpeg_quality),
+                jpeg=np.frombuffer(jpeg, np.uint8),
             ),
         )  # fmt: skip
 

@@ -5,17 +5,14 @@ from __future__ import annotations
 import os
 import sys
 import time
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-import fake_pyrealsense2 as fake_rs
-
-from hyperpalm_camera.drivers.base import DriverUnavailable
-from hyperpalm_camera.drivers.realsense import RealSenseDriver, import_sdk
-from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers import fake_realsense as fake_rs
+from hyperpalm_camera_drivers.base import CameraDevice, DriverUnavailable
+from hyperpalm_camera_drivers.realsense import RealSenseDriver, import_sdk
 
 
 @pytest.fixture(autouse=True)
@@ -36,10 +33,14 @@ class Clock:
         return self.t
 
 
-def driver(clock: Clock | None = None, **kw: object) -> RealSenseDriver:
+def driver(clock: Clock | None = None, hole_filling: bool = False, **kw: Any) -> RealSenseDriver:
     clock = clock or Clock()
     return RealSenseDriver(
-        CameraSettings(driver="realsense", **kw), rs=fake_rs, sleep=clock.sleep, monotonic=clock
+        CameraDevice(**kw),
+        rs=fake_rs,
+        hole_filling=hole_filling,
+        sleep=clock.sleep,
+        monotonic=clock,
     )
 
 
@@ -99,7 +100,7 @@ def test_hole_filling_and_global_time_stamps() -> None:
 def test_colour_only_mode_enables_no_depth() -> None:
     fake_rs.SDK.devices = ["111"]
     fake_rs.SDK.frames = [fake_rs.frameset()]
-    d = RealSenseDriver(CameraSettings(), rs=fake_rs, with_depth=False)
+    d = RealSenseDriver(CameraDevice(), rs=fake_rs, with_depth=False)
     assert not d.open().has_depth
     assert [s[0] for s in fake_rs.SDK.started[-1]["streams"]] == ["color"]
     cap = d.grab()
@@ -127,7 +128,7 @@ def test_reconnects_after_unplug_to_the_same_device() -> None:
 @pytest.mark.hardware
 @pytest.mark.skipif(os.environ.get("HYPERPALM_HARDWARE") != "1", reason="needs a RealSense")
 def test_real_d435_streams_aligned_depth() -> None:
-    d = RealSenseDriver(CameraSettings(driver="realsense"))
+    d = RealSenseDriver(CameraDevice())
     intr = d.open()
     try:
         caps = [d.grab() for _ in range(30)]

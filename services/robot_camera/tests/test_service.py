@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-import cv2
-import numpy as np
+import io
 
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable
-from hyperpalm_camera.robot_camera import RobotCameraService
-from hyperpalm_camera.settings import RobotCameraSettings
+import numpy as np
+from PIL import Image
+
+from hyperpalm_camera_drivers.base import Capture, DriverUnavailable
+from hyperpalm_robot_camera.service import RobotCameraService
+from hyperpalm_robot_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import keys
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
@@ -29,7 +31,7 @@ class Camera:
         if not self.stamps:
             return None
         image = np.zeros((240, 320, 3), np.uint8)
-        cv2.circle(image, (160, 120), 50, (0, 0, 255), -1)
+        image[80:160, 120:200, 2] = 255  # a red square (BGR)
         return Capture(image, None, self.stamps.pop(0))
 
     def close(self) -> None:
@@ -48,10 +50,9 @@ def test_publishes_decodable_jpeg_at_the_configured_rate() -> None:
     assert [f.header.stamp_ns for f in frames] == stamps[::2]  # every other frame
     f = frames[0]
     assert f.encoding == "jpeg" and f.jpeg is not None and (f.width, f.height) == (320, 240)
-    image = cv2.imdecode(f.jpeg, cv2.IMREAD_COLOR)
-    assert image is not None
-    assert image.shape == (240, 320, 3)
-    assert image[120, 160, 2] > 200 and image[5, 5, 2] < 30
+    rgb = np.asarray(Image.open(io.BytesIO(f.jpeg.tobytes())).convert("RGB"))
+    assert rgb.shape == (240, 320, 3)
+    assert rgb[120, 160, 0] > 200 and rgb[120, 160, 2] < 30 and rgb[5, 5, 0] < 30
     # keys.CAMERA_INFO is the hand camera's: downstream reads its input_source as the
     # provenance of every command, and the robot's (live) camera must not vouch for the hand.
     assert bus.messages(keys.CAMERA_INFO) == []

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_camera.fitting import fit_color, fit_depth
+from hyperpalm_camera_drivers.fitting import fit_color, fit_depth
 
 
 def _box(image: np.ndarray) -> tuple[int, int, int, int]:

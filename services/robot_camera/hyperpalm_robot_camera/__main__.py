@@ -1,0 +1,3 @@
+from hyperpalm_robot_camera.service import main
+
+main()
