@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hyperpalm_robot import jpeg
 from hyperpalm_robot.description import JOINT_NAMES, ROBOT, RobotDescription
 from hyperpalm_robot.mjcf import build_mjcf
 from hyperpalm_schemas.rotations import quat_to_rpy
@@ -134,7 +135,5 @@ class Camera:
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 80) -> bytes:
-    """JPEG bytes of a render (MuJoCo renders RGB), with the robot side's shared encoder."""
-    from hyperpalm_camera_drivers.jpeg import encode_jpeg as encode
-
-    return encode(rgb, quality, channels="rgb")
+    """JPEG bytes of a render (MuJoCo renders RGB), with the robot side's one encoder."""
+    return jpeg.encode_jpeg(rgb, quality, channels="rgb")

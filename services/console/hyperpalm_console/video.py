@@ -46,7 +46,7 @@ def encode_jpeg(image: np.ndarray, quality: int, max_width: int) -> bytes:
 
     OpenCV, as the operator side has it and it is about twice as fast as Pillow here; the
     robot side, which installs no OpenCV, encodes with Pillow
-    (``hyperpalm_camera_drivers.jpeg``).
+    (``hyperpalm_robot.jpeg``).
     """
     h, w = image.shape[:2]
     if w > max_width:

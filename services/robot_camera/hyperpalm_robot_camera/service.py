@@ -15,7 +15,7 @@ import numpy as np
 
 from hyperpalm_camera_drivers.base import CameraDriver, DriverUnavailable
 from hyperpalm_camera_drivers.capture import FrameSource
-from hyperpalm_camera_drivers.jpeg import encode_jpeg
+from hyperpalm_robot.jpeg import encode_jpeg
 from hyperpalm_robot_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service

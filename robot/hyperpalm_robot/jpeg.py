@@ -1,4 +1,5 @@
-"""The robot side's JPEG encoder (the robot camera, the simulator's camera): Pillow, no OpenCV.
+"""The robot side's JPEG encoder, for the robot's view real or simulated (the robot camera
+service, the simulator's camera): Pillow, so the robot needs no OpenCV for it.
 
 The operator's console keeps its own OpenCV encoder (``hyperpalm_console.video``): it already
 has OpenCV, and there OpenCV is about twice as fast (6.8 ms against 13 ms for a 640x480 frame
