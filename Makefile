@@ -62,8 +62,14 @@ fmt:
 	$(RUN) ruff format .
 	$(RUN) ruff check --fix .
 
+# Two passes: the packages by name (each carries py.typed, so one package's use of another is
+# checked against its real types), then the tests, benches and scripts beside them as files.
+PACKAGES := $(notdir $(wildcard schemas/hyperpalm_* runtime/hyperpalm_* robot/hyperpalm_* \
+              libs/*/hyperpalm_* services/*/hyperpalm_* tools/hyperpalm_*))
+BESIDE := $(wildcard tests */tests libs/*/tests services/*/tests services/*/bench services/*/tools)
 typecheck:
-	$(RUN) mypy schemas runtime robot libs services tools tests
+	$(RUN) mypy $(addprefix -p ,$(PACKAGES))
+	$(RUN) mypy $(BESIDE)
 
 ## schemas: re-export the JSON schema snapshot after a deliberate message change
 schemas:

@@ -1,4 +1,5 @@
-# Operator PC image: camera, gesture, pose, modes and console (x86_64 or arm64, CPU only).
+# Operator PC image: camera, gesture, pose, modes and console (x86_64 or arm64, CPU only), and the
+# `hyperpalm` tools. What it installs is the operator side of the service manifests.
 FROM python:3.11-slim-bookworm
 ENV PYTHONUNBUFFERED=1 PIP_DISABLE_PIP_VERSION_CHECK=1 UV_LINK_MODE=copy
 RUN apt-get update && apt-get install -y --no-install-recommends libgl1 libglib2.0-0 libegl1 \
@@ -7,6 +8,7 @@ RUN pip install --no-cache-dir 'uv>=0.4,<1'
 WORKDIR /src
 COPY schemas schemas
 COPY runtime runtime
+COPY robot robot
 COPY tools tools
 COPY libs/camera_drivers libs/camera_drivers
 COPY services/camera services/camera
@@ -14,7 +16,7 @@ COPY services/gesture services/gesture
 COPY services/pose services/pose
 COPY services/modes services/modes
 COPY services/console services/console
-RUN uv pip install --system --no-cache ./schemas ./runtime ./tools ./libs/camera_drivers \
+RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./libs/camera_drivers ./tools \
     './services/camera[realsense]' \
     ./services/gesture ./services/pose ./services/modes ./services/console
 # The hand model is built from the mediapipe 0.10.21 wheel at image build time, never at run time.

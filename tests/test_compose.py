@@ -15,7 +15,9 @@ from typing import Any
 import pytest
 import yaml
 
+from hyperpalm_runtime import manifest
 from hyperpalm_runtime.settings import HyperpalmSettings
+from hyperpalm_tools import workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 COMPOSE = ROOT / "docker-compose.yml"
@@ -46,15 +48,31 @@ def _settings_env_names() -> set[str]:
     return {"HYPERPALM_CONFIG"} | set(_settings_by_env_name())
 
 
-def test_compose_parses_and_has_both_sides() -> None:
+def test_compose_runs_every_service_on_the_side_its_manifest_names() -> None:
     services = _compose()["services"]
-    operator = {n for n, s in services.items() if "robot" not in s.get("profiles", [])}
-    robot = {n for n, s in services.items() if "robot" in s.get("profiles", [])}
-    assert {"router", "camera", "gesture", "pose", "modes", "console"} <= operator
-    assert robot == {"gait", "servo_bridge", "robot_camera"}
-    for name in operator | robot:
-        if name != "router":
-            assert services[name].get("ipc") == "host", f"{name}: shared memory needs ipc: host"
+    manifests = manifest.installed()
+    assert set(services) - {"router"} == {m.name for m in manifests}
+    for m in manifests:
+        svc = services[m.name]
+        assert ("robot" in svc.get("profiles", [])) == (m.side == "robot"), m.name
+        assert svc["command"] == ["python", "-m", m.module], m.name
+        assert svc.get("ipc") == "host", f"{m.name}: shared memory needs ipc: host"
+        image = "robot" if m.side == "robot" else "operator"
+        assert svc["build"]["dockerfile"] == f"docker/{image}.Dockerfile", m.name
+
+
+def test_each_image_installs_its_side_of_the_manifests_and_nothing_else() -> None:
+    # The same set tests/test_slim_install.py installs for the robot: the side's services with
+    # their manifests' extras and every workspace package they need; tools on the PC only.
+    manifests = manifest.installed()
+    robot = workspace.install_set(ROOT, "robot", manifests)
+    operator = workspace.install_set(ROOT, "operator", manifests, also=("hyperpalm-tools",))
+    for side, expected in (("robot", robot), ("operator", operator)):
+        dockerfile = (ROOT / "docker" / f"{side}.Dockerfile").read_text()
+        assert workspace.image_installs(dockerfile) == expected, side
+        copied = {src.rstrip("/") for src in re.findall(r"^COPY\s+(\S+)\s+\S+", dockerfile, re.M)}
+        assert {e.split("[")[0] for e in expected} <= copied, f"{side}: installs what it copies"
+    assert "tools" not in robot and not any(e.startswith("services/camera") for e in robot)
 
 
 def test_router_image_matches_the_zenoh_library() -> None:

@@ -25,7 +25,8 @@ from hyperpalm_schemas.robot import (
     SafetyState,
 )
 
-M = TypeVar("M", bound=Message)
+M = TypeVar("M", bound=Message, covariant=True)
+"""Covariant: a topic of one message type is a topic of messages (Topic is immutable)."""
 ROOT = "hyperpalm"
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-.]+$")
 _PARAM = re.compile(r"\{(\w+)\}")

@@ -12,11 +12,11 @@ import zenoh
 from cryptography import x509
 from cryptography.exceptions import InvalidSignature
 
+from hyperpalm_runtime import manifest
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import zenoh_config
 from hyperpalm_schemas import keys
 from hyperpalm_tools.cli import main
-from hyperpalm_tools.launcher import SERVICES
 from hyperpalm_tools.security.certs import common_name, write_cert_set
 from hyperpalm_tools.security.link_config import access_control, control_keys
 
@@ -116,7 +116,7 @@ def test_robot_acl_sends_other_certificates_no_operator_key() -> None:
         for expr in rule["key_exprs"]
         if not {"put", "delete", "reply", "liveliness_token"}.isdisjoint(rule["messages"])
     ]
-    operator_services = [s.name for s in SERVICES if s.side == "operator"]
+    operator_services = [s.name for s in manifest.installed() if s.side == "operator"]
     operator_keys = [
         *(t.pattern(robot) for t in keys.TOPICS if t.side == "operator" and not t.params),
         *(keys.HEALTH.key(robot, service=s) for s in operator_services),
@@ -161,3 +161,14 @@ def test_a_config_file_keeps_its_mode_unless_settings_name_one(certs_dir: Path) 
 def test_a_robot_id_that_is_not_a_key_chunk_is_refused(tmp_path: Path) -> None:
     assert main(["certs", str(tmp_path / "bad"), "--robot", "hp1/**"]) == 2
     assert not (tmp_path / "bad" / "ca.key").exists()
+
+
+def test_the_robot_acl_is_never_written_without_the_robot_side_manifests(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # A machine without the robot-side packages cannot name the robot's services: writing an
+    # ACL anyway would hide their health from watchers, so it refuses.
+    operator_only = tuple(m for m in manifest.installed() if m.side == "operator")
+    monkeypatch.setattr(manifest, "installed", lambda: operator_only)
+    with pytest.raises(RuntimeError, match="robot-side"):
+        access_control("dog7", "alice")

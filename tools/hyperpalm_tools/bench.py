@@ -120,7 +120,9 @@ def summarise(
 ) -> dict[str, Any]:
     """The report: stages, CPU, frames, backlog, loop jitter, MediaPipe's share and goals."""
     lat = br.frame_latencies(rec)
-    stages = {name: {**br.dist(v for _, v in lat[name]), "what": what} for name, what in br.STAGES}
+    stages: dict[str, dict[str, Any]] = {
+        name: {**br.dist(v for _, v in lat[name]), "what": what} for name, what in br.STAGES
+    }
     span_s = (stop_ns - start_ns) / 1e9
     e2e = lat["end to end → joint targets"]
     back = br.backlog(e2e or lat["camera → gesture"], span_s, 1000.0 / fps)

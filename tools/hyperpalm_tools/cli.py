@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+from hyperpalm_runtime import manifest
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
 from hyperpalm_tools.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
@@ -32,6 +33,11 @@ def _wait_for_signal(duration: float | None) -> None:
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
+    if args.markdown:
+        from hyperpalm_tools.key_table import block
+
+        print(block(SERVICES))
+        return 0
     robot = RuntimeSettings().robot
     width = max(len(t.pattern(robot)) for t in keys.TOPICS)
     for t in keys.TOPICS:
@@ -137,7 +143,8 @@ def cmd_up(args: argparse.Namespace) -> int:
     names = args.services or list(PROFILES[args.profile])
     unknown = sorted(set(names) - set(BY_NAME))
     if unknown:
-        print(f"unknown services: {', '.join(unknown)}", file=sys.stderr)
+        known = ", ".join(BY_NAME) or "none"
+        print(f"not installed here: {', '.join(unknown)} (installed: {known})", file=sys.stderr)
         return 2
     launcher = _launch(names, {}, not args.no_router)
     try:
@@ -157,7 +164,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     }
     names = [n for n in PROFILES["demo"] if not (args.no_console and n == "console")]
     launcher = _launch(names, env, router=True)
-    if "console" in names and installed(BY_NAME["console"]):
+    if "console" in names and "console" in BY_NAME and installed(BY_NAME["console"]):
         port = os.environ.get("HYPERPALM_CONSOLE_PORT", "8080")
         print(f"\n  HyperPalm console: http://127.0.0.1:{port}\n", flush=True)
     monitor = DemoMonitor(_bus())
@@ -206,7 +213,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_router)
 
     p = sub.add_parser("keys", help="list every key with its message type")
+    p.add_argument(
+        "--markdown",
+        action="store_true",
+        help="the README's table: each key's publishers and readers, from the service manifests",
+    )
     p.set_defaults(func=cmd_keys)
+
+    p = sub.add_parser("services", help="the services installed here, from their manifests")
+    p.set_defaults(func=lambda _args: manifest.main())
 
     p = sub.add_parser("echo", help="print decoded messages on a key expression")
     p.add_argument("key_expr")

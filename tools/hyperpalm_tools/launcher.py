@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import signal
 import socket
@@ -11,47 +10,24 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
 from typing import IO
 
+from hyperpalm_runtime import manifest
+from hyperpalm_runtime.manifest import ServiceManifest
 
-@dataclass(frozen=True)
-class ServiceSpec:
-    """How to start one service: its module and which machine runs it."""
-
-    name: str
-    module: str
-    side: str
-
-
-SERVICES: tuple[ServiceSpec, ...] = (
-    ServiceSpec("camera", "hyperpalm_camera", "operator"),
-    ServiceSpec("gesture", "hyperpalm_gesture", "operator"),
-    ServiceSpec("pose", "hyperpalm_pose", "operator"),
-    ServiceSpec("modes", "hyperpalm_modes", "operator"),
-    ServiceSpec("console", "hyperpalm_console", "operator"),
-    ServiceSpec("gait", "hyperpalm_gait", "robot"),
-    ServiceSpec("servo_bridge", "hyperpalm_servo_bridge", "robot"),
-    ServiceSpec("robot_camera", "hyperpalm_robot_camera", "robot"),
-)
+SERVICES: tuple[ServiceManifest, ...] = manifest.installed()
+"""Every service installed here, from its manifest."""
 BY_NAME = {s.name: s for s in SERVICES}
 PROFILES: dict[str, tuple[str, ...]] = {
-    "operator": ("camera", "gesture", "pose", "modes", "console"),
-    "robot": ("gait", "servo_bridge", "robot_camera"),
-    "demo": ("camera", "gesture", "pose", "modes", "console", "gait", "servo_bridge"),
+    "operator": tuple(s.name for s in SERVICES if s.side == "operator"),
+    "robot": tuple(s.name for s in SERVICES if s.side == "robot"),
+    "demo": tuple(s.name for s in SERVICES if s.in_demo),
 }
 
 
-def installed(spec: ServiceSpec) -> bool:
+def installed(spec: ServiceManifest) -> bool:
     """Whether the service's package (with a runnable module) is installed here."""
-    try:
-        top = importlib.util.find_spec(spec.module.split(".")[0])
-        if top is None:
-            return False
-        target = spec.module if "." in spec.module else spec.module + ".__main__"
-        return importlib.util.find_spec(target) is not None
-    except (ImportError, ValueError):
-        return False
+    return spec.runnable()
 
 
 def port_open(host: str, port: int, timeout: float = 0.2) -> bool:
@@ -84,12 +60,12 @@ class Launcher:
         threading.Thread(target=self._pump, args=(name, proc), daemon=True).start()
         return proc
 
-    def start_service(self, spec: ServiceSpec) -> subprocess.Popen[str]:
+    def start_service(self, spec: ServiceManifest) -> subprocess.Popen[str]:
         return self.start(spec.name, [sys.executable, "-m", spec.module])
 
     def _pump(self, name: str, proc: subprocess.Popen[str]) -> None:
         assert proc.stdout is not None
-        width = max(len(n) for n in BY_NAME) + 1
+        width = max((len(n) for n in BY_NAME), default=6) + 1
         for line in proc.stdout:
             with self._lock:
                 self.out.write(f"{name:<{width}}| {line}")

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from hyperpalm_runtime import MemoryBus
-from hyperpalm_schemas import HandLandmarks, Header, JointTargets, keys
+from hyperpalm_schemas import HandLandmarks, Header, JointTargets, Message, keys
 from hyperpalm_schemas.samples import topic_examples
 from hyperpalm_tools.bench import preemption_from, steal_percent, summarise
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
@@ -181,7 +181,7 @@ def _key(m: object) -> str:
     return topic.key("hp1", **dict.fromkeys(topic.params, "svc"))
 
 
-def _encode(m: object) -> bytes:
+def _encode(m: Message) -> bytes:
     from hyperpalm_schemas import encode
 
     return encode(m)

@@ -140,9 +140,12 @@ def main() -> None:
     n = 300
     publish_ms = per_frame_ms(lambda: svc2.publish(cap), n)
     encode_ms = per_frame_ms(lambda: [encode(m) for m in msgs], n)
-    put_ms = per_frame_ms(
-        lambda: (bus2.put_raw(key_c, payloads[0]), bus2.put_raw(key_d, payloads[1])), n
-    )
+
+    def put_both() -> None:
+        bus2.put_raw(key_c, payloads[0])
+        bus2.put_raw(key_d, payloads[1])
+
+    put_ms = per_frame_ms(put_both, n)
     arrays = (cap.color, cap.depth)
     copy_ms = per_frame_ms(lambda: [a.tobytes() for a in arrays], n)
     final_copy_ms = per_frame_ms(lambda: [bytes(bytearray(len(p))) for p in payloads], n)

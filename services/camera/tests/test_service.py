@@ -61,6 +61,7 @@ def test_publishes_colour_depth_and_info_with_matching_seqs_and_capture_stamps()
     assert [d.frame_seq for d in depths] == [c.header.seq for c in colors]
     assert [d.header.stamp_ns for d in depths] == stamps
     assert all(c.encoding == "bgr8" and c.image is not None for c in colors)
+    assert colors[1].image is not None
     assert int(colors[1].image[0, 0, 0]) == stamps[1] % 200  # the pixels travel intact
     assert depths[0].depth_scale_m == 0.00025 and int(depths[0].depth[3, 3]) == 700
     (info,) = bus.messages(keys.CAMERA_INFO)

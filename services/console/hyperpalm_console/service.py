@@ -137,8 +137,8 @@ class ConsoleService(Service):
         for lm in self.landmark_log.drain():
             self.pairer.add_landmarks(lm)
         ready: list[tuple[str, dict[str, Any], bytes]] = []
-        for cam, chan in self.frames.items():
-            frame = chan.take()
+        for cam, frames in self.frames.items():
+            frame = frames.take()
             if frame is None:
                 continue
             self.latency.add(CAMERAS[cam].name, frame.header)
@@ -214,7 +214,7 @@ class ConsoleService(Service):
         }
 
     def _counts(self) -> dict[str, int]:
-        chans = [(SHOWN[f].name, c) for f, c in self.values.items()]
+        chans: list[tuple[str, Latest[Any]]] = [(SHOWN[f].name, c) for f, c in self.values.items()]
         chans += [(CAMERAS[cam].name, c) for cam, c in self.frames.items()]
         return {name: chan.received for name, chan in chans}
 

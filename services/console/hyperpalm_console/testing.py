@@ -68,7 +68,7 @@ def frame_messages(i: int, t0_ns: int, period_ns: int = 50_000_000) -> list[Stag
     cap = t0_ns + i * period_ns
     ms = 1_000_000
     wiggle = math.sin(i / 8)
-    pts = [(x + 10 * wiggle, y, 0.0) for x, y in _PALM]
+    pts = [(x + 10 * wiggle, float(y), 0.0) for x, y in _PALM]
     q = standing_angles()
     q[1::3] += 0.25 * wiggle  # thighs swing: the legs view moves
     return [

@@ -20,6 +20,7 @@ from typing import Any
 import pytest
 
 from hyperpalm_console.testing import frame_messages, health, safety
+from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns
@@ -119,7 +120,7 @@ def open_page(browser: Any, url: str) -> Any:
     return page
 
 
-def publish_until(bus: ZenohBus, page: Any, stages: Any, shown: str) -> None:
+def publish_until(bus: Bus, page: Any, stages: Any, shown: str) -> None:
     """Publish ``stages()`` (fresh stamps each time) until the page shows ``shown`` (a JS
     expression): the console's subscription may not have reached the router yet."""
 
@@ -134,7 +135,7 @@ def publish_until(bus: ZenohBus, page: Any, stages: Any, shown: str) -> None:
 class Session:
     """Replays the scripted pipeline at 20 Hz on the bus, as live services would."""
 
-    def __init__(self, bus: ZenohBus, with_safety: bool = True) -> None:
+    def __init__(self, bus: Bus, with_safety: bool = True) -> None:
         self.bus, self.with_safety = bus, with_safety
         self.stop = threading.Event()
         for name in PIPELINE:

@@ -24,7 +24,9 @@ def test_chain_links_have_the_robot_lengths_and_end_at_the_fk_foot() -> None:
 
 def test_standing_pose_puts_every_foot_at_stand_height_under_its_hip() -> None:
     view = legs_view(list(standing_angles()))
-    for leg, chain in view["chains"].items():
+    chains = view["chains"]
+    assert isinstance(chains, dict)
+    for leg, chain in chains.items():
         hip, _plane, knee, foot = np.asarray(chain)
         assert np.isclose(foot[2], -ROBOT.stand_height_m, atol=1e-3), leg
         assert np.isclose(foot[0], hip[0], atol=1e-3), leg

@@ -152,6 +152,7 @@ def test_a_cross_origin_page_cannot_open_the_websocket(console: Console) -> None
 def test_a_rebound_host_is_refused_before_any_file(console: Console) -> None:
     """DNS rebinding: evil.example re-pointed at 127.0.0.1, so Host and Origin agree."""
     _bus, svc = console
+    assert svc.server is not None
     port = svc.server.port
     for host in ("evil.example", f"evil.example:{port}"):
         for path in ("/", "/app.js"):
@@ -162,6 +163,7 @@ def test_a_rebound_host_is_refused_before_any_file(console: Console) -> None:
 
 def test_a_rebound_host_cannot_open_the_websocket(console: Console) -> None:
     _bus, svc = console
+    assert svc.server is not None
     port = svc.server.port
     evil = f"evil.example:{port}"
     assert raw_request(port, "/ws", upgrade_headers(evil, f"http://{evil}"))[0] == 403

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import cv2
 import numpy as np
 import pytest
@@ -17,7 +19,7 @@ T0 = 1_700_000_000 * 10**9  # a fixed past instant: the bus drops messages stamp
 MS = 1_000_000
 
 
-def make(**settings: object) -> tuple[MemoryBus, ConsoleService]:
+def make(**settings: Any) -> tuple[MemoryBus, ConsoleService]:
     bus = MemoryBus("hp1")
     return bus, ConsoleService(bus, ConsoleSettings(**settings), serve=False)
 
@@ -182,7 +184,9 @@ def test_robot_jpeg_passes_through_unchanged() -> None:
     stages = frame_messages(0, T0)
     publish(bus, stages[1:2])
     svc.tick(T0)
-    assert svc.last_frames["robot"] == stages[1][1].jpeg.tobytes()
+    robot = stages[1][1]
+    assert isinstance(robot, ColorFrame) and robot.jpeg is not None
+    assert svc.last_frames["robot"] == robot.jpeg.tobytes()
 
 
 def test_frame_gate_caps_the_rate() -> None:

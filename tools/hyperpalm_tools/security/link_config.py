@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hyperpalm_runtime import manifest
 from hyperpalm_schemas import keys
-from hyperpalm_tools.launcher import SERVICES
 
 LINK_PORT = 7448
 LOCAL_ROUTER = "tcp/127.0.0.1:7447"
@@ -58,8 +58,17 @@ def robot_keys(robot: str) -> str:
 
 
 def robot_services() -> tuple[str, ...]:
-    """Names of the services that run on the robot, from the launcher's table."""
-    return tuple(s.name for s in SERVICES if s.side == "robot")
+    """Names of the services that run on the robot, from the manifests installed here.
+
+    The robot's access control names them, so a machine without the robot-side packages
+    cannot write it: that is an error, never an ACL that hides the robot's health."""
+    names = tuple(s.name for s in manifest.installed() if s.side == "robot")
+    if not names:
+        raise RuntimeError(
+            "no robot-side service is installed here, so the robot's access control cannot "
+            "name them: run this where the robot side is installed (e.g. `make install`)"
+        )
+    return names
 
 
 def telemetry_keys(robot: str) -> list[str]:

@@ -152,7 +152,11 @@ def send_routed(
     """
     for topic in topics:
         key = topic.key(bus.robot)
-        wait_for(lambda k=key: bus.has_subscribers(k), route_s)
+
+        def routed(k: str = key) -> bool:
+            return bus.has_subscribers(k)
+
+        wait_for(routed, route_s)
         for _ in range(3):
             bus.publish(topic, sample_message(topic, source))
             time.sleep(0.02)

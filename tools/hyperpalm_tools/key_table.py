@@ -1,0 +1,60 @@
+"""The README's key table, rendered from the key table in schemas and the service manifests."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from hyperpalm_runtime.manifest import ServiceManifest
+from hyperpalm_schemas import keys
+
+BEGIN = "<!-- key table: `hyperpalm keys --markdown` writes it from the service manifests -->"
+END = "<!-- end of key table -->"
+
+
+def _names(services: Iterable[ServiceManifest]) -> str:
+    return ", ".join(s.name for s in services) or "–"
+
+
+def _template(name: str) -> str:
+    return name.replace("{", "<").replace("}", ">")
+
+
+def render(services: tuple[ServiceManifest, ...]) -> str:
+    """A markdown table: every topic and queryable, who publishes (serves) it and who reads it."""
+    rows = [
+        "| key (under `hyperpalm/<robot>/`) | message | kind | from → to |",
+        "|---|---|---|---|",
+    ]
+    for t in keys.TOPICS:
+        if t is keys.HEALTH:
+            continue
+        pubs = [s for s in services if t in s.publishes]
+        subs = [s for s in services if t in s.subscribes]
+        rows.append(
+            f"| `{t.name}` | {t.message.__name__} | {t.kind} | {_names(pubs)} → {_names(subs)} |"
+        )
+    for query, message in keys.QUERIES.items():
+        serves = [s for s in services if query in s.serves]
+        asks = [s for s in services if query in s.asks]
+        rows.append(
+            f"| `{query}` (queryable) | {message.__name__} | query | "
+            f"{_names(serves)} → {_names(asks)} |"
+        )
+    readers = [s for s in services if keys.HEALTH in s.subscribes]
+    rows.append(
+        f"| `{_template(keys.HEALTH.name)}`, liveliness `{_template(keys.ALIVE)}` | "
+        f"{keys.HEALTH.message.__name__} | {keys.HEALTH.kind} | every service → {_names(readers)} |"
+    )
+    return "\n".join(rows)
+
+
+def block(services: tuple[ServiceManifest, ...]) -> str:
+    """The table between the markers the README holds it in."""
+    return f"{BEGIN}\n{render(services)}\n{END}"
+
+
+def in_text(text: str) -> str:
+    """The marked block found in ``text`` (markers included)."""
+    start = text.index(BEGIN)
+    end = text.index(END, start) + len(END)
+    return text[start:end]
