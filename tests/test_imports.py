@@ -1,4 +1,4 @@
-"""No first-party package imports itself in a circle.
+"""No first-party package imports itself in a circle, nor reaches above its layer.
 
 A cycle makes import order matter and hides which module is the interface; lazy imports
 inside functions count too, since they only postpone the cycle. Imports under
@@ -126,3 +126,41 @@ def test_the_walker_sees_a_cycle() -> None:
 @pytest.mark.parametrize("package", packages(), ids=lambda p: p.name)
 def test_no_import_cycle(package: Path) -> None:
     assert cycles(import_graph(package)) == []
+
+
+LIBRARIES = {
+    "hyperpalm_schemas",
+    "hyperpalm_runtime",
+    "hyperpalm_robot",
+    "hyperpalm_camera_drivers",
+}
+ALLOWED: dict[str, set[str]] = {
+    "hyperpalm_schemas": set(),
+    "hyperpalm_runtime": {"hyperpalm_schemas"},
+    "hyperpalm_robot": {"hyperpalm_schemas"},
+    "hyperpalm_camera_drivers": {"hyperpalm_schemas"},
+    "hyperpalm_tools": {"hyperpalm_schemas", "hyperpalm_runtime"},
+}
+"""The layers: what each package may import. A service may import the libraries only: never
+another service, nor the tools (which the robot image does not install)."""
+
+
+def first_party_imports(package: Path) -> set[str]:
+    """Top-level ``hyperpalm_*`` packages that ``package`` imports at run time (not its tests)."""
+    found: set[str] = set()
+    for path in package.rglob("*.py"):
+        if "tests" in path.parts:
+            continue
+        name = module_name(path, package)
+        tree = ast.parse(path.read_text(), str(path))
+        for module, _names in _imports(tree, name, path.name == "__init__.py"):
+            top = module.split(".")[0]
+            if top.startswith("hyperpalm_") and top != package.name:
+                found.add(top)
+    return found
+
+
+@pytest.mark.parametrize("package", packages(), ids=lambda p: p.name)
+def test_each_package_imports_only_the_layers_below_it(package: Path) -> None:
+    allowed = ALLOWED.get(package.name, LIBRARIES)
+    assert first_party_imports(package) <= allowed, first_party_imports(package) - allowed
