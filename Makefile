@@ -50,7 +50,8 @@ test-unit:
 test-integration:
 	$(RUN) pytest -m integration
 
-## test-slim: the robot side installs and starts without mediapipe, onnxruntime or opencv
+## test-slim: the robot image's install set (from the manifests) installs and starts without
+## mediapipe, onnxruntime or the tools; no robot service loads OpenCV
 test-slim:
 	$(RUN) pytest tests/test_slim_install.py
 
