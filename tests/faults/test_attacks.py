@@ -20,22 +20,7 @@ def robot(tmp_path: Path) -> Iterator[tuple[Rig, Operator]]:
         yield r_op
 
 
-OPEN = {
-    "gait_killed": "open: a gait killed mid-trot can still tip the robot under load, during the "
-    "bridge's hold or the new gait's stand-up (docs/faults.md, 'Open')",
-}
-
-
-@pytest.mark.parametrize(
-    "attack",
-    [
-        pytest.param(a, marks=pytest.mark.xfail(reason=OPEN[a.__name__], strict=False))
-        if a.__name__ in OPEN
-        else a
-        for a in ATTACKS
-    ],
-    ids=lambda a: a.__name__,
-)
+@pytest.mark.parametrize("attack", ATTACKS, ids=lambda a: a.__name__)
 def test_the_robot_stays_safe(
     attack: Callable[[Rig, Operator], Result], robot: tuple[Rig, Operator]
 ) -> None:

@@ -148,6 +148,10 @@ class SafetyChain:
         self._phase_reason = "waiting for a commander"
         self._handover = False
         """A new commander took the lease: its targets start with a ramp, not a jump."""
+        self._held_ramp = False
+        """The watchdog hold interrupted a ramp: when targets resume, the ramp starts again
+        from the held pose (resuming straight into the targets would cover the rest of a
+        stand-up at the full rate limit)."""
         self.latch_id = ""
         """The latched e-stop's id ('' while none is latched): a reset must name it."""
         self._driver_torque = False
@@ -347,9 +351,14 @@ class SafetyChain:
             )
             self._set_phase(Phase.SIT, f"no targets for {age * 1e3:.0f} ms: sitting down")
         elif age > self.cfg.hold_after_s and self.phase != Phase.HOLD:
+            self._held_ramp = self.phase == Phase.RAMP
             self._set_phase(Phase.HOLD, f"no targets for {age * 1e3:.0f} ms: holding")
         elif age <= self.cfg.hold_after_s and self.phase == Phase.HOLD:
-            self._set_phase(Phase.ACTIVE, "targets resumed")
+            if self._held_ramp:
+                self._start_ramp(now, self._cmd)
+            else:
+                self._set_phase(Phase.ACTIVE, "targets resumed")
+            self._held_ramp = False
 
     def _advance(self, now: float, dt: float) -> Command:
         assert self._cmd is not None

@@ -197,6 +197,33 @@ def test_watchdog_holds_then_sits_then_releases_torque() -> None:
     assert chain.phase == Phase.OFF
 
 
+def test_a_hold_during_the_startup_ramp_resumes_into_a_ramp_not_a_jump() -> None:
+    """A commander that stalls mid stand-up (a restarted gait on a loaded machine) must not
+    make the rest of the stand-up happen at the full rate limit when it resumes: that flipped
+    the simulated robot onto its back."""
+    chain = SafetyChain(config(ramp_s=2.0, max_speed_rps=7.0))
+    clock = Clock(chain)
+    for _ in range(100):  # half way up
+        clock.tick(STAND, measured=SIT)
+    assert chain.phase == Phase.RAMP
+    for _ in range(30):  # the commander stalls for 0.3 s
+        held = clock.tick(measured=SIT)
+    assert chain.phase == Phase.HOLD and held.positions is not None
+    steps, prev = [], held.positions
+    for _ in range(60):
+        cmd = clock.tick(STAND, measured=SIT)
+        assert cmd.positions is not None
+        steps.append(float(np.max(np.abs(cmd.positions - prev))))
+        prev = cmd.positions
+    assert chain.layer(clock.t)[0] == SafetyLayer.STARTUP_RAMP
+    ramp_step = float(np.max(np.abs(STAND - held.positions))) / (chain.cfg.ramp_s / DT)
+    assert max(steps) <= ramp_step * 1.01 + 1e-9  # the ramp's pace, far under 7 rad/s
+    for _ in range(200):
+        cmd = clock.tick(STAND, measured=SIT)
+    assert chain.phase == Phase.ACTIVE
+    np.testing.assert_allclose(cmd.positions, STAND)
+
+
 def test_targets_resume_from_hold_and_from_sitting() -> None:
     chain, clock = started()
     for _ in range(30):
