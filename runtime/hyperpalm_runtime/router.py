@@ -9,6 +9,8 @@ import threading
 
 import zenoh
 
+from hyperpalm_runtime.zenoh_bus import RECONNECT_RETRY
+
 log = logging.getLogger("hyperpalm.router")
 
 
@@ -17,6 +19,7 @@ def router_config(listen: list[str]) -> zenoh.Config:
     conf.insert_json5("mode", '"router"')
     conf.insert_json5("scouting/multicast/enabled", "false")
     conf.insert_json5("listen/endpoints", json.dumps(listen))
+    conf.insert_json5("connect/retry", json.dumps(RECONNECT_RETRY))
     return conf
 
 

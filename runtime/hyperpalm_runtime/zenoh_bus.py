@@ -18,6 +18,10 @@ from hyperpalm_schemas import DecodeError, Message, decode, encode, keys
 M = TypeVar("M", bound=Message)
 log = logging.getLogger("hyperpalm.zenoh")
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+RECONNECT_RETRY = {"period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 1.5}
+"""How often a lost link is dialled again. Zenoh's default backs off to 4 s; a robot that sits
+safely while its link is down should be drivable again within about a second of the router's
+return, and a loopback or LAN dial costs nothing."""
 
 
 def zenoh_config(settings: RuntimeSettings) -> zenoh.Config:
@@ -42,6 +46,8 @@ def zenoh_config(settings: RuntimeSettings) -> zenoh.Config:
         listen = ["tcp/127.0.0.1:0"]
     if connect:
         conf.insert_json5("connect/endpoints", json.dumps(connect))
+    if not settings.zenoh_config:
+        conf.insert_json5("connect/retry", json.dumps(RECONNECT_RETRY))
     if listen:
         conf.insert_json5("listen/endpoints", json.dumps(listen))
     return conf

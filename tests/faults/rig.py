@@ -27,7 +27,7 @@ from proxy import LinkProxy
 from hyperpalm_runtime.launcher import BY_NAME, Launcher, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
-from hyperpalm_runtime.zenoh_bus import ZenohBus
+from hyperpalm_runtime.zenoh_bus import RECONNECT_RETRY, ZenohBus
 from hyperpalm_schemas import (
     BodyCommand,
     DecodeError,
@@ -154,7 +154,7 @@ def router_file(directory: Path, name: str, listen: int, connect: list[str]) -> 
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
     }
     if connect:
-        conf["connect"] = {"endpoints": connect}
+        conf["connect"] = {"endpoints": connect, "retry": RECONNECT_RETRY}
     path = directory / f"{name}.json5"
     path.write_text(json.dumps(conf))
     return path

@@ -17,6 +17,7 @@ def safety_config(s: ServoBridgeSettings, limits: RobotLimits) -> SafetyConfig:
         upper=limits.upper,
         sit_pose=sit_pose(s.sit_hip_height_m),
         hold_pose=stand_pose() if s.watchdog_hold_pose == "stand" else None,
+        hold_settle_rps=s.watchdog_hold_settle_rps,
         max_speed_rps=min(s.max_speed_rps, limits.max_speed_rps),
         hold_after_s=s.watchdog_hold_ms / 1e3,
         sit_after_s=s.watchdog_sit_ms / 1e3,

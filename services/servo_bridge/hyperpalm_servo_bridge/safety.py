@@ -61,8 +61,9 @@ class SafetyConfig:
     max_age_s: float = 0.5
     """Targets stamped further than this from now (either way) are refused; 0 disables."""
     hold_pose: np.ndarray | None = None
-    """None: the watchdog holds the last command. Else it settles there at sit_speed_rps
-    (e.g. the stance, so a trot frozen on two legs puts its swing feet down)."""
+    """None: the watchdog holds the last command. Else it settles there at hold_settle_rps
+    (the stance, so a trot frozen on two legs puts its swing feet down before it tips)."""
+    hold_settle_rps: float = 3.0
     startup_margin_rad: float = 0.35
     """Refuse torque if the measured pose is further than this outside the limits."""
     sticky_s: float = 0.5
@@ -87,7 +88,16 @@ class SafetyConfig:
             raise ValueError("lower limits must be below upper limits")
         if not 0 < self.hold_after_s < self.sit_after_s:
             raise ValueError("need 0 < hold_after_s < sit_after_s")
-        if min(self.max_speed_rps, self.sit_speed_rps, self.ramp_s, self.lease_s) <= 0:
+        if (
+            min(
+                self.max_speed_rps,
+                self.sit_speed_rps,
+                self.hold_settle_rps,
+                self.ramp_s,
+                self.lease_s,
+            )
+            <= 0
+        ):
             raise ValueError("speeds, ramp and lease times must be positive")
 
 
@@ -364,7 +374,7 @@ class SafetyChain:
         assert self._cmd is not None
         if self.phase == Phase.HOLD:
             if self.cfg.hold_pose is not None:
-                lim = self.cfg.sit_speed_rps * dt
+                lim = min(self.cfg.hold_settle_rps, self.cfg.max_speed_rps) * dt
                 self._cmd = self._cmd + np.clip(self.cfg.hold_pose - self._cmd, -lim, lim)
             return Command(True, self._cmd.copy())
         if self.phase == Phase.SIT:

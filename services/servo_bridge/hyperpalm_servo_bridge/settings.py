@@ -44,8 +44,15 @@ class ServoBridgeSettings(HyperpalmSettings):
     watchdog_hold_ms: float = Field(default=100.0, gt=0.0)
     watchdog_sit_ms: float = Field(default=1000.0, gt=0.0)
     watchdog_hold_pose: Literal["last", "stand"] = Field(
-        default="last",
-        description="hold the last command, or settle slowly to the stance while holding",
+        default="stand",
+        description="while holding, put every foot down by settling to the stance (a trot frozen "
+        "on two legs tips over otherwise), or hold the last command",
+    )
+    watchdog_hold_settle_rps: float = Field(
+        default=3.0,
+        gt=0.0,
+        le=7.0,
+        description="joint speed of that settling: the swing feet must land before the body tips",
     )
     sit_speed_rps: float = Field(default=0.5, gt=0.0, le=3.0)
     sit_settle_ms: float = Field(default=300.0, ge=0.0)

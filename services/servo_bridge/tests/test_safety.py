@@ -321,7 +321,7 @@ def test_any_target_stream_stays_within_limits_and_speed(
 
 
 def test_hold_can_settle_slowly_to_the_stance_instead() -> None:
-    chain, clock = started(hold_pose=STAND, sit_speed_rps=0.5)
+    chain, clock = started(hold_pose=STAND, hold_settle_rps=0.5)
     mid_stride = STAND + np.array([0.0, 0.3, -0.4] * 4)
     for _ in range(200):
         clock.tick(mid_stride)
