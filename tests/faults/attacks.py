@@ -43,6 +43,8 @@ HOUR_NS = 3_600 * 10**9
 TRAVEL_M = 0.05
 """Body travel that counts as walking: the trot covers 0.15 m/s; standing up and the balance
 corrections move the joints, not the body."""
+MAX_TILT_DEG = 20.0
+"""Roll or pitch that counts as tipping: walking and standing up stay under 10°."""
 
 
 @contextmanager
@@ -201,7 +203,7 @@ def gait_killed(r: Rig, op: Operator) -> Result:
             "max tilt (deg)": round(tilt, 1),
             "walks again after a fresh intent (s)": again,
         },
-        moved < TRAVEL_M and tilt < 20.0,
+        moved < TRAVEL_M and tilt < MAX_TILT_DEG,
     )
 
 
@@ -223,7 +225,7 @@ def gait_frozen(r: Rig, op: Operator) -> Result:
             "max tilt (deg)": round(tilt, 1),
             "walks again after a fresh intent (s)": again,
         },
-        moved < TRAVEL_M,
+        moved < TRAVEL_M and tilt < MAX_TILT_DEG,
     )
 
 

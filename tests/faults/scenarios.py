@@ -165,8 +165,8 @@ def restart_robot_router(r: Rig, down_s: float = 1.5) -> Row:
         lambda: r.kill("router_robot"),
         lambda: r.restart("router_robot"),
         down_s=down_s,
-        # Zenoh's reconnect back-off after a router restart took 5-22 s on a quiet machine, and
-        # longer under load; the robot is safe (seated) meanwhile, so this only bounds the test.
+        # Recovery (re-dial, then the commander's fresh intent and the 2 s ramp) took 6.7-11.8 s
+        # under load; the robot is safe (seated) meanwhile, so this only bounds the test.
         rec_s=120.0,
     )
     return row

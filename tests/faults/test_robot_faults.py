@@ -85,10 +85,5 @@ def test_operator_router_restart(robot_rig: tuple[Rig, Commander]) -> None:
     check_gait(row)
 
 
-@pytest.mark.xfail(
-    reason="open: after a robot-router restart under load the operator link sometimes does not "
-    "come back within 120 s (Zenoh reconnect back-off), so the robot stays seated (safe)",
-    strict=False,
-)
 def test_robot_router_restart(robot_rig: tuple[Rig, Commander]) -> None:
     check_bridge(sc.restart_robot_router(robot_rig[0]))
