@@ -36,7 +36,7 @@ from hyperpalm_schemas import (
     decode,
     keys,
 )
-from hyperpalm_tools.launcher import BY_NAME, Launcher, port_open
+from hyperpalm_tools.launcher import Launcher, by_name, port_open
 
 ROBOT = "hp1"
 OPERATOR_SIDE = ("camera", "gesture", "pose", "modes")
@@ -249,7 +249,7 @@ class Rig:
 
     def start(self, name: str) -> None:
         side = "bridge" if name == "servo_bridge" else "robot" if name in ROBOT_SIDE else "operator"
-        self.launchers[side].start_service(BY_NAME[name])
+        self.launchers[side].start_service(by_name()[name])
 
     def kill(self, name: str, sig: int = signal.SIGKILL) -> int:
         """Signal a service or router (``router_robot``); returns the wall time (ns) it was sent."""

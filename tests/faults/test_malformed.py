@@ -25,7 +25,7 @@ from hyperpalm_schemas import (
     keys,
 )
 from hyperpalm_schemas.samples import examples
-from hyperpalm_tools.launcher import BY_NAME, PROFILES, Launcher, installed
+from hyperpalm_tools.launcher import Launcher, by_name, installed, profile
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
@@ -57,7 +57,7 @@ def _wrong_type(topic: keys.Topic[Message]) -> bytes:
 
 
 def test_garbage_reorders_and_replays_on_every_key() -> None:
-    names = [n for n in PROFILES["demo"] if installed(BY_NAME[n])]
+    names = [n for n in profile("demo") if installed(by_name()[n])]
     assert names, "no services installed"
     with loopback_router() as endpoint:
         env = {
@@ -91,7 +91,7 @@ def test_garbage_reorders_and_replays_on_every_key() -> None:
         bus.subscribe_raw(keys.JOINT_TARGETS.pattern("hp1"), on_targets)
         try:
             for n in names:
-                launcher.start_service(BY_NAME[n])
+                launcher.start_service(by_name()[n])
             assert wait_for(lambda: set(names) <= set(health), timeout_s=90), (
                 f"no health from {set(names) - set(health)}; dead: {launcher.dead()}"
             )

@@ -27,7 +27,7 @@ from hyperpalm_tools import bench_floor
 from hyperpalm_tools import bench_report as br
 from hyperpalm_tools.bench_collect import Collector, Recording
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_tools.launcher import BY_NAME, Launcher, port_open
+from hyperpalm_tools.launcher import Launcher, by_name, port_open
 
 PIPELINE = ("camera", "gesture", "pose", "modes", "gait", "servo_bridge")
 READY_TOPICS = (keys.LANDMARKS.name, keys.JOINT_TARGETS.name, keys.JOINT_STATES.name)
@@ -211,7 +211,7 @@ def run_bench(
             raise RuntimeError(f"the router exited with {router.returncode} (log: {log_path})")
         collector = Collector(ZenohBus(RuntimeSettings(zenoh_connect=[endpoint])))
         for name in PIPELINE:
-            launcher.start_service(BY_NAME[name])
+            launcher.start_service(by_name()[name])
         heard = collector
         _wait(
             lambda: set(READY_TOPICS) <= heard.heard() or bool(launcher.dead()),

@@ -11,10 +11,9 @@ import threading
 import time
 from pathlib import Path
 
-from hyperpalm_runtime import manifest
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
-from hyperpalm_tools.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
+from hyperpalm_tools.launcher import PROFILE_NAMES, Launcher, by_name, installed, port_open, profile
 
 DEFAULT_ROUTER = ("127.0.0.1", 7447)
 
@@ -36,7 +35,7 @@ def cmd_keys(args: argparse.Namespace) -> int:
     if args.markdown:
         from hyperpalm_tools.key_table import block
 
-        print(block(SERVICES))
+        print(block(tuple(by_name().values())))
         return 0
     robot = RuntimeSettings().robot
     width = max(len(t.pattern(robot)) for t in keys.TOPICS)
@@ -46,6 +45,12 @@ def cmd_keys(args: argparse.Namespace) -> int:
     query = keys.modes_query_key(robot)
     print(f"{query:<{width}}  {'ModeState':<14} query  operator current mode state")
     return 0
+
+
+def cmd_services(args: argparse.Namespace) -> int:
+    from hyperpalm_runtime import manifest
+
+    return manifest.main()
 
 
 def cmd_echo(args: argparse.Namespace) -> int:
@@ -117,7 +122,11 @@ def cmd_router(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    spec = BY_NAME[args.service]
+    spec = by_name().get(args.service)
+    if spec is None:
+        known = ", ".join(by_name()) or "none"
+        print(f"{args.service}: not installed here (installed: {known})", file=sys.stderr)
+        return 2
     os.execv(sys.executable, [sys.executable, "-m", spec.module])
     return 0
 
@@ -131,8 +140,8 @@ def _launch(names: list[str], env: dict[str, str], router: bool) -> Launcher:
                 break
             time.sleep(0.1)
     for name in names:
-        spec = BY_NAME[name]
-        if installed(spec):
+        spec = by_name().get(name)
+        if spec is not None and installed(spec):
             launcher.start_service(spec)
         else:
             print(f"{name}: not installed here, skipped", file=sys.stderr)
@@ -140,10 +149,10 @@ def _launch(names: list[str], env: dict[str, str], router: bool) -> Launcher:
 
 
 def cmd_up(args: argparse.Namespace) -> int:
-    names = args.services or list(PROFILES[args.profile])
-    unknown = sorted(set(names) - set(BY_NAME))
+    names = args.services or list(profile(args.profile))
+    unknown = sorted(set(names) - set(by_name()))
     if unknown:
-        known = ", ".join(BY_NAME) or "none"
+        known = ", ".join(by_name()) or "none"
         print(f"not installed here: {', '.join(unknown)} (installed: {known})", file=sys.stderr)
         return 2
     launcher = _launch(names, {}, not args.no_router)
@@ -162,9 +171,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
         "HYPERPALM_SERVO_BRIDGE_DRIVER": os.environ.get("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim"),
         "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
     }
-    names = [n for n in PROFILES["demo"] if not (args.no_console and n == "console")]
+    names = [n for n in profile("demo") if not (args.no_console and n == "console")]
     launcher = _launch(names, env, router=True)
-    if "console" in names and "console" in BY_NAME and installed(BY_NAME["console"]):
+    console = by_name().get("console")
+    if "console" in names and console is not None and installed(console):
         port = os.environ.get("HYPERPALM_CONSOLE_PORT", "8080")
         print(f"\n  HyperPalm console: http://127.0.0.1:{port}\n", flush=True)
     monitor = DemoMonitor(_bus())
@@ -186,7 +196,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hyperpalm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    service_names = [s.name for s in SERVICES]
 
     p = sub.add_parser(
         "demo", help="the whole pipeline on the demo source with the simulated robot"
@@ -197,14 +206,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("up", help="start services as separate processes (and a router)")
-    p.add_argument("services", nargs="*", metavar="SERVICE", help=", ".join(service_names))
-    p.add_argument("--profile", choices=sorted(PROFILES), default="operator")
+    p.add_argument(
+        "services",
+        nargs="*",
+        metavar="SERVICE",
+        help="services installed here (hyperpalm services)",
+    )
+    p.add_argument("--profile", choices=PROFILE_NAMES, default="operator")
     p.add_argument("--no-router", action="store_true", help="do not start a local router")
     p.add_argument("--duration", type=float, default=None)
     p.set_defaults(func=cmd_up)
 
     p = sub.add_parser("run", help="run one service in the foreground")
-    p.add_argument("service", choices=service_names)
+    p.add_argument("service", help="a service installed here (hyperpalm services)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("router", help="a Zenoh router (no zenohd needed)")
@@ -221,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_keys)
 
     p = sub.add_parser("services", help="the services installed here, from their manifests")
-    p.set_defaults(func=lambda _args: manifest.main())
+    p.set_defaults(func=cmd_services)
 
     p = sub.add_parser("echo", help="print decoded messages on a key expression")
     p.add_argument("key_expr")

@@ -10,19 +10,33 @@ import subprocess
 import sys
 import threading
 import time
-from typing import IO
+from functools import cache
+from typing import IO, TYPE_CHECKING
 
-from hyperpalm_runtime import manifest
-from hyperpalm_runtime.manifest import ServiceManifest
+if TYPE_CHECKING:
+    from hyperpalm_runtime.manifest import ServiceManifest
 
-SERVICES: tuple[ServiceManifest, ...] = manifest.installed()
-"""Every service installed here, from its manifest."""
-BY_NAME = {s.name: s for s in SERVICES}
-PROFILES: dict[str, tuple[str, ...]] = {
-    "operator": tuple(s.name for s in SERVICES if s.side == "operator"),
-    "robot": tuple(s.name for s in SERVICES if s.side == "robot"),
-    "demo": tuple(s.name for s in SERVICES if s.in_demo),
-}
+PROFILE_NAMES = ("operator", "robot", "demo")
+
+
+@cache
+def services() -> tuple[ServiceManifest, ...]:
+    """Every service installed here, from its manifest (read once, on first use: commands that
+    start no service, such as ``hyperpalm router``, never pay for it)."""
+    from hyperpalm_runtime import manifest
+
+    return manifest.installed()
+
+
+def by_name() -> dict[str, ServiceManifest]:
+    return {s.name: s for s in services()}
+
+
+def profile(name: str) -> tuple[str, ...]:
+    """The services a profile starts: one side's, or the demo's (both sides, simulated)."""
+    if name == "demo":
+        return tuple(s.name for s in services() if s.in_demo)
+    return tuple(s.name for s in services() if s.side == name)
 
 
 def installed(spec: ServiceManifest) -> bool:
@@ -65,7 +79,7 @@ class Launcher:
 
     def _pump(self, name: str, proc: subprocess.Popen[str]) -> None:
         assert proc.stdout is not None
-        width = max((len(n) for n in BY_NAME), default=6) + 1
+        width = max((len(n) for n in by_name()), default=6) + 1
         for line in proc.stdout:
             with self._lock:
                 self.out.write(f"{name:<{width}}| {line}")
