@@ -50,14 +50,15 @@ def test_cli_record_then_replay_over_zenoh(tmp_path: Path) -> None:
     with loopback_router() as endpoint:
         env = peer_env(endpoint)
         recorder = subprocess.Popen(
-            [sys.executable, "-m", "hyperpalm_tools", "record", str(path), "--duration", "6"],
+            [sys.executable, "-m", "hyperpalm_tools", "record", str(path), "--duration", "15"],
             env=env,
             stderr=subprocess.PIPE,
             text=True,
         )
         bus = ZenohBus(peer_settings(endpoint))
         sent = _fake_keys()
-        assert wait_for(lambda: all(bus.has_subscribers(k) for k, _ in sent), timeout_s=20)
+        # Generous on a loaded machine: the recorder starts a Python and a Zenoh session first.
+        assert wait_for(lambda: all(bus.has_subscribers(k) for k, _ in sent), timeout_s=60)
         for key, payload in sent:
             bus.put_raw(key, payload)
             time.sleep(0.01)
