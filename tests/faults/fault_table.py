@@ -16,15 +16,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 import scenarios as sc
+from conftest import PIPELINE_ENV, ROBOT_ENV
 from rig import Commander, rig
 
 START, END = "<!-- fault-table -->", "<!-- /fault-table -->"
 HEAD = ["fault", "expected behaviour", "time to safe", "recovery", "also measured"]
-ENV = {"HYPERPALM_SERVO_BRIDGE_DRIVER": "sim"}
 
 
 def robot_rows(log: Path) -> list[sc.Row]:
-    with rig(("gait", "servo_bridge"), ENV, log) as r:
+    with rig(("gait", "servo_bridge"), ROBOT_ENV, log) as r:
         c = Commander(r.operator_bus)
         c.running.set()
         try:
@@ -52,7 +52,7 @@ def robot_rows(log: Path) -> list[sc.Row]:
 def pipeline_rows(log: Path) -> list[sc.Row]:
     services = ("camera", "gesture", "pose", "modes", "gait", "servo_bridge")
     stops = "modes stops (input lost 250 ms), gait stands"
-    with rig(services, ENV | {"HYPERPALM_CAMERA_DRIVER": "demo"}, log) as r:
+    with rig(services, PIPELINE_ENV, log) as r:
         rows = []
         for name in ("camera", "gesture", "pose", "modes"):
             rows.append(
