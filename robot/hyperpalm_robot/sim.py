@@ -7,12 +7,12 @@ this module lazily from code that must work without it.
 
 from __future__ import annotations
 
-import io
 import os
 from typing import Any
 
 import numpy as np
 
+from hyperpalm_robot import jpeg
 from hyperpalm_robot.description import JOINT_NAMES, ROBOT, RobotDescription
 from hyperpalm_robot.mjcf import build_mjcf
 from hyperpalm_schemas.rotations import quat_to_rpy
@@ -135,16 +135,5 @@ class Camera:
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 80) -> bytes:
-    """JPEG bytes of an RGB image (MuJoCo renders RGB), with Pillow.
-
-    One of two JPEG encoders, on purpose: this one serves the robot side, which installs no
-    OpenCV; the operator side's (``hyperpalm_console.video``) encodes BGR camera frames with the
-    OpenCV it already has, and scales them down for the browser.
-    """
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgb, dtype=np.uint8), "RGB").save(
-        buf, format="JPEG", quality=quality
-    )
-    return buf.getvalue()
+    """JPEG bytes of a render (MuJoCo renders RGB), with the robot side's one encoder."""
+    return jpeg.encode_jpeg(rgb, quality, channels="rgb")

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from hyperpalm_camera.drivers import base
-from hyperpalm_camera.drivers.base import Capture, DriverUnavailable, create_driver
-from hyperpalm_camera.drivers.webcam import WebcamDriver
+from hyperpalm_camera.drivers.base import create_driver
 from hyperpalm_camera.service import CameraService
 from hyperpalm_camera.settings import CameraSettings
+from hyperpalm_camera_drivers.base import Capture, DriverUnavailable
+from hyperpalm_camera_drivers.webcam import WebcamDriver
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import HealthStatus, keys
 from hyperpalm_schemas.camera_model import Intrinsics, intrinsics_from_fov
@@ -60,6 +61,7 @@ def test_publishes_colour_depth_and_info_with_matching_seqs_and_capture_stamps()
     assert [d.frame_seq for d in depths] == [c.header.seq for c in colors]
     assert [d.header.stamp_ns for d in depths] == stamps
     assert all(c.encoding == "bgr8" and c.image is not None for c in colors)
+    assert colors[1].image is not None
     assert int(colors[1].image[0, 0, 0]) == stamps[1] % 200  # the pixels travel intact
     assert depths[0].depth_scale_m == 0.00025 and int(depths[0].depth[3, 3]) == 700
     (info,) = bus.messages(keys.CAMERA_INFO)
@@ -199,7 +201,7 @@ def test_auto_on_a_webcam_is_healthy_and_live(monkeypatch: pytest.MonkeyPatch) -
             pass
 
     monkeypatch.setitem(
-        base._REGISTRY, "webcam", lambda s: WebcamDriver(s, opener=lambda _i: Cap())
+        base._REGISTRY, "webcam", lambda s: WebcamDriver(s.device(), opener=lambda _i: Cap())
     )
     bus = MemoryBus()
     svc = CameraService(bus, CameraSettings(driver="auto"), threaded=False)

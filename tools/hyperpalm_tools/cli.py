@@ -1,0 +1,278 @@
+"""The ``hyperpalm`` command: run, inspect, record and replay the system."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_schemas import DecodeError, keys
+from hyperpalm_tools.launcher import PROFILE_NAMES, Launcher, by_name, installed, port_open, profile
+
+DEFAULT_ROUTER = ("127.0.0.1", 7447)
+
+
+def _bus(settings: RuntimeSettings | None = None):  # type: ignore[no-untyped-def]
+    from hyperpalm_runtime.zenoh_bus import ZenohBus
+
+    return ZenohBus(settings or RuntimeSettings())
+
+
+def _wait_for_signal(duration: float | None) -> None:
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    stop.wait(duration)
+
+
+def cmd_keys(args: argparse.Namespace) -> int:
+    if args.markdown:
+        from hyperpalm_tools.key_table import block
+
+        print(block(tuple(by_name().values())))
+        return 0
+    robot = RuntimeSettings().robot
+    width = max(len(t.pattern(robot)) for t in keys.TOPICS)
+    for t in keys.TOPICS:
+        name = t.message.__name__
+        print(f"{t.pattern(robot):<{width}}  {name:<14} {t.kind:<6} {t.side:<8} {t.description}")
+    query = keys.modes_query_key(robot)
+    print(f"{query:<{width}}  {'ModeState':<14} query  operator current mode state")
+    return 0
+
+
+def cmd_services(args: argparse.Namespace) -> int:
+    from hyperpalm_runtime import manifest
+
+    return manifest.main()
+
+
+def cmd_echo(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.mcap_io import summarise
+
+    bus = _bus()
+    last: dict[str, float] = {}
+
+    def show(key: str, payload: bytes) -> None:
+        now = time.monotonic()
+        if args.rate and now - last.get(key, 0.0) < 1.0 / args.rate:
+            return
+        last[key] = now
+        try:
+            body = summarise(payload)
+        except DecodeError as exc:
+            body = {"malformed": str(exc)[:200]}
+        print(key, json.dumps(body, default=str), flush=True)
+
+    bus.subscribe_raw(args.key_expr, show)
+    _wait_for_signal(args.duration)
+    bus.close()
+    return 0
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.mcap_io import McapRecorder
+
+    bus = _bus()
+    with open(args.file, "wb") as f:
+        rec = McapRecorder(f, json_channels=not args.no_json)
+        bus.subscribe_raw(args.keys or f"{keys.ROOT}/{bus.robot}/**", rec.write)
+        print(f"recording to {args.file}; Ctrl-C to stop", file=sys.stderr)
+        _wait_for_signal(args.duration)
+        bus.close()
+        rec.finish()
+    print(f"recorded {rec.count} messages", file=sys.stderr)
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.mcap_io import read_recording, replay
+
+    messages = list(read_recording(Path(args.file), args.keys))
+    bus = _bus()
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    # Puts right after open() can be lost while routes form: wait (bounded) for subscribers.
+    wanted = {m.key for m in messages}
+    deadline = time.monotonic() + args.warmup
+    while time.monotonic() < deadline and not all(bus.has_subscribers(k) for k in wanted):
+        time.sleep(0.05)
+    total = 0
+    while not stop.is_set():
+        total += replay(messages, bus.put_raw, args.speed, stop)
+        if not args.loop:
+            break
+    bus.close()
+    print(f"replayed {total} messages", file=sys.stderr)
+    return 0
+
+
+def cmd_router(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.router import run_router
+
+    run_router(args.listen, args.config)
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    spec = by_name().get(args.service)
+    if spec is None:
+        known = ", ".join(by_name()) or "none"
+        print(f"{args.service}: not installed here (installed: {known})", file=sys.stderr)
+        return 2
+    os.execv(sys.executable, [sys.executable, "-m", spec.module])
+    return 0
+
+
+def _launch(names: list[str], env: dict[str, str], router: bool) -> Launcher:
+    launcher = Launcher(env)
+    if router and not port_open(*DEFAULT_ROUTER):
+        launcher.start("router", [sys.executable, "-m", "hyperpalm_tools", "router"])
+        for _ in range(50):
+            if port_open(*DEFAULT_ROUTER):
+                break
+            time.sleep(0.1)
+    for name in names:
+        spec = by_name().get(name)
+        if spec is not None and installed(spec):
+            launcher.start_service(spec)
+        else:
+            print(f"{name}: not installed here, skipped", file=sys.stderr)
+    return launcher
+
+
+def cmd_up(args: argparse.Namespace) -> int:
+    names = args.services or list(profile(args.profile))
+    unknown = sorted(set(names) - set(by_name()))
+    if unknown:
+        known = ", ".join(by_name()) or "none"
+        print(f"not installed here: {', '.join(unknown)} (installed: {known})", file=sys.stderr)
+        return 2
+    launcher = _launch(names, {}, not args.no_router)
+    try:
+        _wait_for_signal(args.duration)
+    finally:
+        launcher.stop()
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.demo_monitor import DemoMonitor
+
+    env = {
+        "HYPERPALM_CAMERA_DRIVER": os.environ.get("HYPERPALM_CAMERA_DRIVER", "demo"),
+        "HYPERPALM_SERVO_BRIDGE_DRIVER": os.environ.get("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim"),
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+    }
+    names = [n for n in profile("demo") if not (args.no_console and n == "console")]
+    launcher = _launch(names, env, router=True)
+    console = by_name().get("console")
+    if "console" in names and console is not None and installed(console):
+        port = os.environ.get("HYPERPALM_CONSOLE_PORT", "8080")
+        print(f"\n  HyperPalm console: http://127.0.0.1:{port}\n", flush=True)
+    monitor = DemoMonitor(_bus())
+    try:
+        _wait_for_signal(args.duration)
+        dead = launcher.dead()  # before stop(), which ends them all
+    finally:
+        monitor.close()
+        launcher.stop()
+    print(monitor.summary())
+    if args.check:
+        problems = monitor.problems(dead)
+        for p in problems:
+            print(f"demo check failed: {p}", file=sys.stderr)
+        return 1 if problems else 0
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hyperpalm", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser(
+        "demo", help="the whole pipeline on the demo source with the simulated robot"
+    )
+    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.add_argument("--no-console", action="store_true")
+    p.add_argument("--check", action="store_true", help="exit 1 unless every stage produced output")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("up", help="start services as separate processes (and a router)")
+    p.add_argument(
+        "services",
+        nargs="*",
+        metavar="SERVICE",
+        help="services installed here (hyperpalm services)",
+    )
+    p.add_argument("--profile", choices=PROFILE_NAMES, default="operator")
+    p.add_argument("--no-router", action="store_true", help="do not start a local router")
+    p.add_argument("--duration", type=float, default=None)
+    p.set_defaults(func=cmd_up)
+
+    p = sub.add_parser("run", help="run one service in the foreground")
+    p.add_argument("service", help="a service installed here (hyperpalm services)")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("router", help="a Zenoh router (no zenohd needed)")
+    p.add_argument("--listen", nargs="+", default=["tcp/127.0.0.1:7447"])
+    p.add_argument("--config", default=None, help="a zenoh JSON5 file (replaces --listen)")
+    p.set_defaults(func=cmd_router)
+
+    p = sub.add_parser("keys", help="list every key with its message type")
+    p.add_argument(
+        "--markdown",
+        action="store_true",
+        help="the README's table: each key's publishers and readers, from the service manifests",
+    )
+    p.set_defaults(func=cmd_keys)
+
+    p = sub.add_parser("services", help="the services installed here, from their manifests")
+    p.set_defaults(func=cmd_services)
+
+    p = sub.add_parser("echo", help="print decoded messages on a key expression")
+    p.add_argument("key_expr")
+    p.add_argument("--rate", type=float, default=0.0, help="at most this many lines/s per key")
+    p.add_argument("--duration", type=float, default=None)
+    p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("record", help="record every key into an MCAP file")
+    p.add_argument("file")
+    p.add_argument("--keys", default=None, help="key expression (default: this robot's keys)")
+    p.add_argument("--duration", type=float, default=None)
+    p.add_argument("--no-json", action="store_true", help="skip the Foxglove JSON channels")
+    p.set_defaults(func=cmd_record)
+
+    p = sub.add_parser("replay", help="replay an MCAP recording onto the bus")
+    p.add_argument("file")
+    p.add_argument("--speed", type=float, default=1.0, help="time factor; 0 = as fast as possible")
+    p.add_argument("--keys", default=None, help="only keys matching this expression")
+    p.add_argument("--loop", action="store_true")
+    p.add_argument(
+        "--warmup", type=float, default=1.0, help="longest wait for subscribers first (s)"
+    )
+    p.set_defaults(func=cmd_replay)
+
+    from hyperpalm_tools.security.commands import add_parsers as add_security_parsers
+
+    add_security_parsers(sub)
+    from hyperpalm_tools.bench import add_parser as add_bench_parser
+
+    add_bench_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
