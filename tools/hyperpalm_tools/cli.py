@@ -9,6 +9,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from hyperpalm_runtime import manifest
@@ -17,6 +18,8 @@ from hyperpalm_schemas import DecodeError, keys
 from hyperpalm_tools.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
 
 DEFAULT_ROUTER = ("127.0.0.1", 7447)
+CHECK_TIMEOUT_S = 300.0
+"""``demo --check`` with no ``--duration`` gives up after this long."""
 
 
 def _bus(settings: RuntimeSettings | None = None):  # type: ignore[no-untyped-def]
@@ -30,6 +33,16 @@ def _wait_for_signal(duration: float | None) -> None:
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     stop.wait(duration)
+
+
+def _wait_until(done: Callable[[], bool], timeout_s: float) -> None:
+    """Until ``done()``, a signal, or ``timeout_s``."""
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    deadline = time.monotonic() + timeout_s
+    while not stop.wait(0.5) and time.monotonic() < deadline and not done():
+        pass
 
 
 def cmd_keys(args: argparse.Namespace) -> int:
@@ -169,14 +182,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"\n  HyperPalm console: http://127.0.0.1:{port}\n", flush=True)
     monitor = DemoMonitor(_bus())
     try:
-        _wait_for_signal(args.duration)
+        if args.check:
+            _wait_until(monitor.passed, args.duration or CHECK_TIMEOUT_S)
+        else:
+            _wait_for_signal(args.duration)
         dead = launcher.dead()  # before stop(), which ends them all
     finally:
         monitor.close()
         launcher.stop()
     print(monitor.summary())
     if args.check:
-        problems = monitor.problems(dead)
+        problems = monitor.problems(dead, modes=True)
         for p in problems:
             print(f"demo check failed: {p}", file=sys.stderr)
         return 1 if problems else 0
@@ -193,7 +209,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--no-console", action="store_true")
-    p.add_argument("--check", action="store_true", help="exit 1 unless every stage produced output")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 unless every stage produced output and each mode (One linear, Two angular, "
+        "Three both) engaged, moved the simulated robot its way and stopped on Close; ends as "
+        f"soon as all have, or after --duration (default {CHECK_TIMEOUT_S:.0f} s)",
+    )
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("up", help="start services as separate processes (and a router)")

@@ -55,12 +55,34 @@ def test_malformed_scripts_say_what_is_wrong(text: str, message: str) -> None:
         parse_script(text, POSES)
 
 
-def test_shipped_session_shows_three_then_open_moving_and_tilting_then_close() -> None:
+def test_shipped_session_shows_each_mode_engaged_moved_and_closed() -> None:
     script = load_script(poses={"three", "open", "close", "one", "two"})
     poses = [s.pose for s in script.steps]
-    assert poses[0] == "three" and poses[-1] == "close" and set(poses[1:-1]) == {"open"}
-    opens = [s for s in script.steps if s.pose == "open"]
-    assert any(s.start.x_m != s.end.x_m for s in opens)  # moves
-    assert any(s.start.yaw_deg != s.end.yaw_deg for s in opens)  # tilts
-    assert any(s.start.roll_deg != s.end.roll_deg for s in opens)
+    assert poses[0] != "open" and script.steps[0].seconds >= 3.0  # time for the robot to stand
+    # One, Two, Three in turn: each followed by open steps and then a Close.
+    blocks: list[tuple[str, list[int]]] = []
+    for i, pose in enumerate(poses):
+        if pose in ("one", "two", "three"):
+            blocks.append((pose, []))
+        elif pose == "open":
+            assert blocks and poses[i - 1] in ("open", blocks[-1][0]), (i, poses)
+            blocks[-1][1].append(i)
+    assert [b[0] for b in blocks] == ["one", "two", "three"]
+    for mode, opens in blocks:
+        assert poses[opens[-1] + 1] == "close", mode
+        steps = [script.steps[i] for i in opens]
+        changed = {
+            name
+            for s in steps
+            for name in ("x_m", "y_m", "z_m", "roll_deg", "pitch_deg", "yaw_deg")
+            if getattr(s.start, name) != getattr(s.end, name)
+        }
+        expected = {
+            "one": {"x_m", "y_m", "z_m"},  # forward, sideways, height
+            "two": {"roll_deg", "pitch_deg", "yaw_deg"},
+            "three": {"z_m", "yaw_deg"},
+        }[mode]
+        assert changed == expected, (mode, changed)
+        # The hand comes back to where it engaged before the Close: the body ends level.
+        assert steps[-1].end == script.steps[opens[0]].start, mode
     assert all(0.4 <= s.start.z_m <= 0.8 and 0.4 <= s.end.z_m <= 0.8 for s in script.steps)
