@@ -21,6 +21,9 @@ from hyperpalm_schemas.keys import Topic
 
 M = TypeVar("M", bound=Message)
 RawHandler = Callable[[str, bytes], None]
+QueryHandler = Callable[[bytes | None, Callable[[Any], None]], None]
+"""A queryable's handler: the query's payload (None if it had none) and a ``reply(message)``
+that may be called later, from another thread (once)."""
 log = logging.getLogger("hyperpalm.bus")
 MAX_FUTURE_MS = 200.0
 """Default bound on how far ahead of this machine's clock a message may be stamped."""
@@ -115,6 +118,16 @@ class Bus(abc.ABC):
     def query(self, key: str, expected: type[M], timeout_s: float = 1.0) -> M | None: ...
 
     @abc.abstractmethod
+    def serve(self, key: str, handler: QueryHandler) -> None:
+        """A queryable that reads the query's payload and may answer after returning."""
+
+    @abc.abstractmethod
+    def ask(
+        self, key: str, request: Message | None, expected: type[M], timeout_s: float = 1.0
+    ) -> M | None:
+        """Query ``key`` with ``request`` as the payload; the first valid reply, or None."""
+
+    @abc.abstractmethod
     def declare_token(self, key: str) -> None: ...
 
     @abc.abstractmethod
@@ -141,6 +154,7 @@ class MemoryBus(Bus):
         super().__init__(robot, max_future_ms)
         self._subs: list[tuple[str, RawHandler]] = []
         self._queryables: dict[str, Callable[[], Message]] = {}
+        self._handlers: dict[str, QueryHandler] = {}
         self._tokens: set[str] = set()
         self.sent: list[tuple[str, bytes]] = []
 
@@ -164,6 +178,29 @@ class MemoryBus(Bus):
         if reply is None:
             return None
         return decode(encode(reply()), expected)
+
+    def serve(self, key: str, handler: QueryHandler) -> None:
+        self._handlers[key] = handler
+
+    def ask(
+        self, key: str, request: Message | None, expected: type[M], timeout_s: float = 1.0
+    ) -> M | None:
+        """Answered when the handler replies within ``timeout_s`` (a deferred reply needs
+        another thread, such as a ServiceRunner, to get there)."""
+        handler = self._handlers.get(key)
+        if handler is None:
+            return None
+        got: list[bytes] = []
+        done = threading.Event()
+
+        def reply(message: Message) -> None:
+            got.append(encode(message))
+            done.set()
+
+        handler(encode(request) if request is not None else None, reply)
+        if not done.wait(timeout_s):
+            return None
+        return decode(got[0], expected)
 
     def declare_token(self, key: str) -> None:
         self._tokens.add(key)

@@ -21,8 +21,9 @@ from collections.abc import Callable
 from typing import ClassVar
 
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.params import ParamServer
 from hyperpalm_runtime.rate import LoopStats
-from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import Header, Health, HealthStatus, keys
 
 log = logging.getLogger("hyperpalm.service")
@@ -43,6 +44,9 @@ class Service(abc.ABC):
     """With rate_hz set: also tick as soon as an input arrives, so output never waits a period
     (when ``wants_early_tick`` agrees)."""
 
+    live_settings: ClassVar[tuple[str, ...]] = ()
+    """Settings that may change while it runs (``keys.PARAMS_SET``); the rest need a restart."""
+
     def __init__(self, bus: Bus) -> None:
         self.bus = bus
         self._seq = itertools.count(1)  # next() is atomic: headers may be made on two threads
@@ -61,6 +65,22 @@ class Service(abc.ABC):
         scheduled one. A service whose inputs mostly repeat what it already obeys says no to
         those, so early ticks follow new information only."""
         return True
+
+    def refuse_settings(self, old: HyperpalmSettings, new: HyperpalmSettings) -> str:
+        """Why a live set that its settings model accepts may not apply here ('' if it may):
+        e.g. a safety limit that may only tighten while running."""
+        return ""
+
+    def current_settings(self) -> HyperpalmSettings | None:
+        """The settings in force, served on ``keys.PARAMS``: by convention ``self.settings``
+        (None: the service serves none)."""
+        s = getattr(self, "settings", None)
+        return s if isinstance(s, HyperpalmSettings) else None
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """Take new settings, between two ticks. Override to rebuild what is derived from
+        them; ``current_settings()`` must return ``new`` afterwards."""
+        vars(self)["settings"] = new
 
     def health(self) -> tuple[HealthStatus, str]:
         """The service's own view of its health; override to report problems."""
@@ -104,6 +124,7 @@ class ServiceRunner:
     def __init__(self, service: Service, health_period_s: float = 1.0) -> None:
         self.service = service
         self.health_period_s = health_period_s
+        self.params = ParamServer(service)
         self.stop_event = threading.Event()
         self._tick_cost_s = 0.0
         """A decaying peak of recent tick durations."""
@@ -114,6 +135,7 @@ class ServiceRunner:
 
     def _tick(self) -> None:
         svc = self.service
+        self.params.apply_pending()  # a tick boundary: the tick sees old or new settings, whole
         started = time.perf_counter()
         try:
             svc.tick(time.time_ns())
@@ -146,6 +168,7 @@ class ServiceRunner:
     def run(self) -> None:
         svc, bus = self.service, self.service.bus
         bus.declare_token(keys.alive_key(bus.robot, svc.name))
+        self.params.declare()
         next_health = time.monotonic()
         period = 1.0 / svc.rate_hz if svc.rate_hz else None
         deadline = time.monotonic()

@@ -6,12 +6,13 @@ import contextlib
 import json
 import logging
 import threading
+import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
 import zenoh
 
-from hyperpalm_runtime.bus import Bus, RawHandler
+from hyperpalm_runtime.bus import Bus, QueryHandler, RawHandler
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, Message, decode, encode, keys
 
@@ -124,6 +125,55 @@ class ZenohBus(Bus):
             except DecodeError as exc:
                 self.note_malformed(key, exc)
         return None
+
+    def serve(self, key: str, handler: QueryHandler) -> None:
+        def on_query(query: zenoh.Query) -> None:
+            payload = query.payload.to_bytes() if query.payload is not None else None
+            answered = threading.Event()
+
+            def reply(message: Message) -> None:
+                if answered.is_set():
+                    return
+                answered.set()
+                try:
+                    query.reply(query.key_expr, encode(message))
+                    query.drop()  # the reply is final: the asker need not wait for its timeout
+                except Exception as exc:  # the asker gave up, or the session closed
+                    log.debug("queryable %s: late reply failed: %s", key, exc)
+
+            try:
+                handler(payload, reply)
+            except Exception as exc:
+                log.warning("queryable %s failed: %s", key, exc)
+
+        self._entities.append(self.session.declare_queryable(key, on_query))
+
+    def ask(
+        self, key: str, request: Message | None, expected: type[M], timeout_s: float = 1.0
+    ) -> M | None:
+        """Waits (within ``timeout_s``) for a queryable to match first: a query sent right
+        after the session opened would otherwise find no route yet and come back empty."""
+        payload = encode(request) if request is not None else None
+        deadline = time.monotonic() + timeout_s
+        querier = self.session.declare_querier(key, timeout=timeout_s)
+        try:
+            status: Any = querier.matching_status  # the stub says bool; it is not
+            while not status.matching and time.monotonic() < deadline:
+                time.sleep(0.01)
+                status = querier.matching_status
+            if not status.matching:
+                return None
+            for reply in querier.get(payload=payload):
+                if reply.ok is None:
+                    continue
+                try:
+                    return decode(reply.ok.payload.to_bytes(), expected)
+                except DecodeError as exc:
+                    self.note_malformed(key, exc)
+            return None
+        finally:
+            with contextlib.suppress(Exception):
+                querier.undeclare()
 
     def declare_token(self, key: str) -> None:
         self._entities.append(self.session.liveliness().declare_token(key))

@@ -15,6 +15,7 @@ from hyperpalm_schemas.hand import (
 )
 from hyperpalm_schemas.header import SCHEMA_VERSION, Header, now_ns
 from hyperpalm_schemas.health import Health, HealthStatus
+from hyperpalm_schemas.params import ParamReply, ParamRequest
 from hyperpalm_schemas.robot import (
     JOINT_NAMES,
     JOINTS_PER_LEG,
@@ -48,6 +49,8 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         SafetyState,
         Health,
         ClockReply,
+        ParamRequest,
+        ParamReply,
     )
 }
 
@@ -82,6 +85,8 @@ __all__ = [
     "Message",
     "ModePhase",
     "ModeState",
+    "ParamReply",
+    "ParamRequest",
     "SafetyLayer",
     "SafetyState",
     "decode",

@@ -15,6 +15,7 @@ from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 from hyperpalm_schemas.control import BodyCommand, ModeState
 from hyperpalm_schemas.hand import Gesture, HandLandmarks, HandPose
 from hyperpalm_schemas.health import Health
+from hyperpalm_schemas.params import ParamReply, ParamRequest
 from hyperpalm_schemas.robot import (
     BodyState,
     ClockReply,
@@ -113,6 +114,28 @@ ALIVE = "alive/{service}"
 
 QUERIES: dict[str, type[Message]] = {MODES_QUERY: ModeState, CLOCK_QUERY: ClockReply}
 """Every queryable (not a topic) and the message type of its replies."""
+
+
+PARAMS = "params/{service}"
+"""Queryable served by every service's loop: a query (optionally with a ParamRequest naming one
+setting) replies with a ParamReply holding the service's live settings."""
+PARAMS_SET = "params/{service}/set"
+"""Queryable: a ParamRequest sets one setting, applied at a tick boundary; the ParamReply holds
+the new value or a one-line error. A key of its own, so the robot's access control can allow
+gets and sets to different identities (sets: the operator only)."""
+PARAM_MESSAGES: dict[str, tuple[type[Message], type[Message]]] = {
+    PARAMS: (ParamRequest, ParamReply),
+    PARAMS_SET: (ParamRequest, ParamReply),
+}
+"""The parameter queryables: (request, reply) message types."""
+
+
+def params_key(robot: str, service: str) -> str:
+    return f"{ROOT}/{check_chunk(robot)}/params/{check_chunk(service)}"
+
+
+def params_set_key(robot: str, service: str) -> str:
+    return f"{params_key(robot, service)}/set"
 
 
 def alive_key(robot: str, service: str) -> str:

@@ -11,6 +11,7 @@ from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks, HandPos
 from hyperpalm_schemas.header import Header
 from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.keys import TOPICS, Topic
+from hyperpalm_schemas.params import ParamReply, ParamRequest
 from hyperpalm_schemas.robot import (
     BodyState,
     ClockReply,
@@ -137,6 +138,10 @@ def examples(seq: int = 1) -> list[Message]:
         EStopReset(header=h, reason="operator", confirm=True, latch_id="3f2a9c"),
         SafetyState(header=h, estopped=False, torque_enabled=True, layer=SafetyLayer.NONE),
         ClockReply(header=h),
+        ParamRequest(header=h, name="vx_gain", value_json="2.0"),
+        ParamReply(
+            header=h, service="modes", ok=True, values_json={"vx_gain": "2.0"}, live=("vx_gain",)
+        ),
         Health(header=h, service="sample", status=HealthStatus.OK, tick_hz=30.0, ticks=10),
     ]
 

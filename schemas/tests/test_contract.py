@@ -45,7 +45,8 @@ def test_keys_are_declared_once() -> None:
     names = [t.name for t in keys.TOPICS]
     assert len(names) == len(set(names))
     replies = {m.__name__ for m in keys.QUERIES.values()}
-    assert {t.message.__name__ for t in keys.TOPICS} | replies == set(MESSAGE_TYPES)
+    params = {m.__name__ for pair in keys.PARAM_MESSAGES.values() for m in pair}
+    assert {t.message.__name__ for t in keys.TOPICS} | replies | params == set(MESSAGE_TYPES)
 
 
 def test_bad_robot_ids_are_refused() -> None:

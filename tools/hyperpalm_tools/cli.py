@@ -272,6 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_security_parsers(sub)
     from hyperpalm_tools.bench import add_parser as add_bench_parser
+    from hyperpalm_tools.param_cli import add_parser as add_param_parser
+
+    add_param_parser(sub)
 
     add_bench_parser(sub)
     return parser

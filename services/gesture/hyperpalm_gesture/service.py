@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -17,7 +18,7 @@ from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import HealthStatus, keys
 from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
@@ -42,6 +43,7 @@ class GestureService(Service):
 
     name = "gesture"
     rate_hz = None
+    live_settings: ClassVar[tuple[str, ...]] = ("threshold", "stability_frames")
 
     def __init__(
         self,
@@ -69,6 +71,13 @@ class GestureService(Service):
         self.processed = 0
         self.failures = 0
         self.last_error = ""
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """The classifier's threshold and the stability filter's length, from the next frame."""
+        assert isinstance(new, GestureSettings)
+        self.settings = new
+        self.classifier.threshold = new.threshold
+        self.filter.frames = new.stability_frames
 
     def tick(self, now_ns: int) -> None:
         frame = self.frames.take()

@@ -10,15 +10,17 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from typing import ClassVar
 
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
 from hyperpalm_modes.interlock import ClockSample
+from hyperpalm_modes.mapping import Mapper
 from hyperpalm_modes.pairing import Pairer
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import State
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import (
     BodyCommand,
     ClockReply,
@@ -33,6 +35,18 @@ from hyperpalm_schemas import (
 log = logging.getLogger("hyperpalm.modes")
 
 REALTIME_PRIORITY = 10
+_AXES = ("vx", "vy", "z", "roll", "pitch", "yaw")
+LIVE_SETTINGS = (
+    *(f"{a}_{k}" for a in _AXES for k in ("gain", "max", "slew")),
+    *(f"{a}_dead_{'m' if a in ('vx', 'vy', 'z') else 'rad'}" for a in _AXES),
+    "turn_gain",
+    "turn_max",
+    "turn_slew",
+    "confirm_frames",
+    "min_quality",
+)
+"""What the operator may tune while driving: the mapping (gains, dead zones, limits, slews),
+debouncing and the pose quality needed to drive. Timeouts and the interlock need a restart."""
 """SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
 a short burst per frame on the path from camera to joints, last before the robot."""
 
@@ -43,6 +57,7 @@ class ModesService(Service):
     name = "modes"
     rate_hz = 50.0
     tick_on_input = True  # a new gesture/pose is acted on at once, not at the next 20 ms tick
+    live_settings: ClassVar[tuple[str, ...]] = LIVE_SETTINGS
 
     def __init__(
         self, bus: Bus, settings: ModesSettings | None = None, probe_clock: bool = True
@@ -51,6 +66,7 @@ class ModesService(Service):
         tests, which call ``probe_clock_once``)."""
         super().__init__(bus)
         s = self.s = settings or ModesSettings()
+        self.settings = s
         self.clutch = Clutch(s)
         self.pairer = Pairer(s.pair_wait_s, keep_s=s.max_age_s + s.pair_wait_s)
         self._gestures = bus.events(keys.GESTURE, maxlen=64)
@@ -100,6 +116,15 @@ class ModesService(Service):
 
     def close(self) -> None:
         self._stop.set()
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """The mapping and debouncing take the new settings at once; a drive in progress goes
+        on from where it is, slewing to the new target."""
+        assert isinstance(new, ModesSettings)
+        self.settings = self.s = new
+        self.clutch.s = new
+        self.clutch.mapper = Mapper(new)
+        self.clutch.debounce.confirm_frames = new.confirm_frames
 
     # --- the loop --------------------------------------------------------------------
     def tick(self, now_ns: int) -> None:

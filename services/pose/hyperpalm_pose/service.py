@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import time
 from collections import OrderedDict
+from typing import ClassVar
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from hyperpalm_pose.crop import crop_to_hand
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.registry import create_estimator
 from hyperpalm_pose.settings import PoseSettings
-from hyperpalm_runtime import Bus, RuntimeSettings, Service, run_service
+from hyperpalm_runtime import Bus, HyperpalmSettings, RuntimeSettings, Service, run_service
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys
 from hyperpalm_schemas.camera_model import Intrinsics
 
@@ -30,6 +31,7 @@ class PoseService(Service):
 
     name = "pose"
     rate_hz = None
+    live_settings: ClassVar[tuple[str, ...]] = ("method",)
 
     def __init__(self, bus: Bus, settings: PoseSettings | None = None) -> None:
         super().__init__(bus)
@@ -43,6 +45,13 @@ class PoseService(Service):
         self.pending: list[HandLandmarks] = []
         self.last_hand_ns = 0
         self.no_info_drops = 0
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """A new method starts a fresh estimator (its filters start over, like a lost hand)."""
+        assert isinstance(new, PoseSettings)
+        if new.method != self.settings.method:
+            self.estimator = create_estimator(new.method)
+        self.settings = new
 
     def tick(self, now_ns: int) -> None:
         info = self.info_in.take()

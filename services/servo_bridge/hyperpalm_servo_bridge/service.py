@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import ClassVar
 
 import numpy as np
 
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import (
     BodyState,
     ClockReply,
@@ -32,6 +33,9 @@ from hyperpalm_servo_bridge.settings import ServoBridgeSettings
 log = logging.getLogger("hyperpalm.servo_bridge")
 REALTIME_PRIORITY = 12
 """SCHED_FIFO priority asked for where permitted: its render thread stays ordinary."""
+TIGHTER_IS_LOWER = ("max_speed_rps", "watchdog_hold_ms", "watchdog_sit_ms", "max_target_age_ms")
+"""The safety limits that may change while running, and only downwards (0 turns the target age
+check off, so it counts as the loosest)."""
 
 
 class ServoBridgeService(Service):
@@ -40,6 +44,7 @@ class ServoBridgeService(Service):
     name = "servo_bridge"
     rate_hz = 100.0
     tick_on_input = True  # an e-stop, or targets from a new frame, act at once
+    live_settings: ClassVar[tuple[str, ...]] = TIGHTER_IS_LOWER
 
     def __init__(
         self,
@@ -79,6 +84,28 @@ class ServoBridgeService(Service):
         bus.declare_queryable(
             keys.clock_query_key(bus.robot), lambda: ClockReply(header=self.header())
         )
+
+    def refuse_settings(self, old: HyperpalmSettings, new: HyperpalmSettings) -> str:
+        """Safety limits only tighten at run time: loosening one needs a restart with a new
+        config, where it is in plain sight."""
+        assert isinstance(old, ServoBridgeSettings) and isinstance(new, ServoBridgeSettings)
+        for name in TIGHTER_IS_LOWER:
+            a, b = getattr(old, name), getattr(new, name)
+            off_is_loosest = name == "max_target_age_ms"  # 0 turns that check off
+            if (a != 0 and (b == 0 or b > a)) if off_is_loosest else b > a:
+                return (
+                    f"{name} may only tighten while running ({b} is looser than {a}); "
+                    "loosen it with a new config and a restart"
+                )
+        if new.watchdog_sit_ms < new.watchdog_hold_ms:
+            return "watchdog_sit_ms must not be shorter than watchdog_hold_ms"
+        return ""
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """The safety chain takes the tighter limits from this tick on."""
+        assert isinstance(new, ServoBridgeSettings)
+        self.settings = new
+        self.chain.cfg = safety_config(new, robot_limits())
 
     def wants_early_tick(self) -> bool:
         """E-stops and resets at once; joint targets only when they carry a new camera frame
