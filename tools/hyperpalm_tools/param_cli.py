@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tomllib
-from pathlib import Path
 from typing import Any
 
+from hyperpalm_runtime.config_file import config_path, save_section
 from hyperpalm_runtime.params import ParamClient
 from hyperpalm_schemas import ParamReply
 
@@ -26,37 +24,6 @@ def parse_value(text: str) -> Any:
         return json.loads(text)
     except json.JSONDecodeError:
         return text
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)  # a TOML basic string: the same escapes
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise ValueError(f"cannot write {value!r} to TOML")
-
-
-def render_toml(data: dict[str, dict[str, Any]]) -> str:
-    """Top-level tables of scalars and lists (what settings sections hold); None is left out."""
-    out: list[str] = []
-    for section, values in data.items():
-        out.append(f"[{section}]")
-        out += [f"{k} = {_toml_value(v)}" for k, v in values.items() if v is not None]
-        out.append("")
-    return "\n".join(out)
-
-
-def save_section(path: Path, section: str, values: dict[str, Any]) -> None:
-    """Merge ``values`` into ``[section]`` of the TOML file (created if missing); the other
-    sections are kept (comments are not)."""
-    data: dict[str, Any] = tomllib.loads(path.read_text()) if path.is_file() else {}
-    data[section] = {**data.get(section, {}), **values}
-    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
-    path.write_text(render_toml(tables))
 
 
 def _show(reply: ParamReply, marked: bool) -> None:
@@ -90,7 +57,7 @@ def cmd_param(args: argparse.Namespace) -> int:
         print(f"{args.service}: {reply.error}", file=sys.stderr)
         return 1
     if args.action == "save":
-        path = Path(args.config or os.environ.get("HYPERPALM_CONFIG") or "hyperpalm.toml")
+        path = config_path(args.config)
         live = {n: json.loads(v) for n, v in reply.values_json.items() if n in reply.live}
         save_section(path, args.service, live)
         print(f"saved {len(live)} live settings of {args.service} to [{args.service}] in {path}")

@@ -20,6 +20,7 @@ from hyperpalm_console.health import HealthBoard
 from hyperpalm_console.latency import LatencyBoard, RateMeter
 from hyperpalm_console.legs import legs_view
 from hyperpalm_console.overlay import OverlayPairer
+from hyperpalm_console.params_panel import ParamPanel
 from hyperpalm_console.server import ConsoleServer, pack_frame
 from hyperpalm_console.settings import ConsoleSettings
 from hyperpalm_console.video import FrameGate
@@ -94,7 +95,9 @@ class ConsoleService(Service):
         self._alive: set[str] | None = None
         self._stop = threading.Event()
         self.server: ConsoleServer | None = None
+        self.params = ParamPanel(bus, settings.params_period_s, settings.params_file)
         if serve:
+            self.params.start()
             self.server = ConsoleServer(
                 settings.host, settings.port, self.handle_command, settings.allowed_hosts
             )
@@ -206,6 +209,7 @@ class ConsoleService(Service):
             "latency": self.latency.report(now_ns, stale),
             "rates_hz": self.rates.update(now_ns, self._counts()),
             "services": self.services.report(now_ns, stale),
+            "params": self.params.report(),
             "console": {
                 "estops_sent": self.estops_sent,
                 "resets_sent": self.resets_sent,
@@ -249,6 +253,10 @@ class ConsoleService(Service):
             self.resets_sent += 1
             log.warning("e-stop reset of latch %r sent from the console: %s", latch_id, reason)
             return {"ok": True}
+        if kind == "param_set":
+            return self.params.submit_set(cmd.get("service"), cmd.get("name"), cmd.get("value"))
+        if kind == "param_save":
+            return self.params.submit_save()
         return {"ok": False, "error": f"unknown command {kind!r}"}
 
     def health(self) -> tuple[HealthStatus, str]:
@@ -258,6 +266,7 @@ class ConsoleService(Service):
 
     def close(self) -> None:
         self._stop.set()
+        self.params.stop()
         if self.server is not None:
             self.server.stop()
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pydantic import Field, field_validator, model_validator
 from pydantic_settings import SettingsConfigDict
 
@@ -38,6 +40,14 @@ class ConsoleSettings(HyperpalmSettings):
     )
     alive_period_s: float = Field(default=1.0, gt=0.0, description="liveliness poll period")
     stale_s: float = Field(default=2.5, gt=0.0, description="silent this long: shown as stale")
+    params_period_s: float = Field(
+        default=2.0, gt=0.0, description="re-read the live settings panel this often"
+    )
+    params_file: Path | None = Field(
+        default=None,
+        description="where the panel saves live settings; default $HYPERPALM_CONFIG, else "
+        "hyperpalm.toml",
+    )
 
     @field_validator("allowed_hosts")
     @classmethod

@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import tomllib
 import uuid
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,6 +22,7 @@ import pytest
 
 from hyperpalm_console.testing import frame_messages, health, safety
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.params import ParamClient
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns
@@ -36,6 +38,7 @@ CHROMIUM_ARGS = [
 REPO = Path(__file__).resolve().parents[3]
 ARTIFACTS = Path(os.environ.get("HYPERPALM_ARTIFACTS", REPO / "artifacts"))
 HAVE_BRIDGE = importlib.util.find_spec("hyperpalm_servo_bridge.service") is not None
+HAVE_MODES = importlib.util.find_spec("hyperpalm_modes") is not None
 PERIOD_NS = 50_000_000
 PIPELINE = ("camera", "gesture", "pose", "modes", "gait")
 
@@ -356,3 +359,81 @@ def test_estop_click_and_space_key_reach_the_bus(
         )
         page.keyboard.press("Space")  # the keyboard e-stop
         assert wait_for(lambda: len(estops) > 0, 10.0), "Space did not send an EStop"
+
+
+# --- the live settings panel -----------------------------------------------------------
+
+
+@pytest.fixture
+def stack(tmp_path: Path) -> Iterator[tuple[str, str, str, Path]]:
+    """Router, the modes service and the console; yields (endpoint, robot, url, config)."""
+    config = tmp_path / "hyperpalm.toml"
+    config.write_text("[modes]\nvy_gain = 2.0\n")
+    with loopback_router() as endpoint:
+        robot = "hpp" + uuid.uuid4().hex[:6]
+        env = peer_env(endpoint, robot) | {
+            "HYPERPALM_CONFIG": str(config),
+            "HYPERPALM_REALTIME": "false",
+            "HYPERPALM_CONSOLE_PORT": str(free_port()),
+            "HYPERPALM_CONSOLE_PARAMS_PERIOD_S": "0.5",
+        }
+        modes = Proc("hyperpalm_modes", env)
+        console = Proc("hyperpalm_console", env)
+        url: list[str] = []
+
+        def started() -> bool:
+            found = [
+                ln.split(": ", 1)[1] for ln in console.lines if ln.startswith("HyperPalm console:")
+            ]
+            url.extend(found)
+            return bool(url) or console.p.poll() is not None
+
+        try:
+            assert wait_for(started, 30.0) and url, f"console did not start:\n{console.output()}"
+            yield endpoint, robot, url[0], config
+        finally:
+            console.stop()
+            modes.stop()
+
+
+def status_says(page: Any, text: str) -> None:
+    page.wait_for_function(
+        f"document.getElementById('param-status').textContent.includes({text!r})",
+        timeout=30_000,
+    )
+
+
+@pytest.mark.skipif(not HAVE_MODES, reason="hyperpalm_modes is not installed")
+def test_params_panel_sets_a_running_service_and_saves_the_config(
+    stack: tuple[str, str, str, Path], browser: Any
+) -> None:
+    """A value typed on the page takes effect in the running modes service (no restart), a
+    refused one says why, and Save writes the config the next start reads."""
+    endpoint, robot, url, config = stack
+    page = open_page(browser, url)
+    gain = "#param-modes-vx_gain"
+    page.wait_for_selector(gain, timeout=60_000)  # modes answered the panel's first get
+    assert page.input_value(gain) == "2.5"
+    assert page.input_value("#param-modes-vy_gain") == "2"  # from the config file
+    assert page.query_selector("#param-modes-robot_x_axis") is None  # start-only: not offered
+
+    page.fill(gain, "3.5")
+    page.press(gain, "Enter")
+    status_says(page, "modes.vx_gain = 3.5")
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        reply = ParamClient(bus).get("modes", "vx_gain", timeout_s=10)
+    assert reply is not None and reply.values_json == {"vx_gain": "3.5"}  # live, no restart
+
+    page.fill("#param-modes-vx_max", "0.9")
+    page.press("#param-modes-vx_max", "Enter")
+    status_says(page, "modes.vx_max refused: vx_max: Input should be less than or equal to 0.5")
+    page.wait_for_function(
+        "document.getElementById('param-modes-vx_max').value === '0.3'", timeout=30_000
+    )
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.locator("#params-panel").screenshot(path=str(ARTIFACTS / "console-params.png"))
+
+    page.click("#param-save")
+    status_says(page, f"modes saved to {config}")
+    saved = tomllib.loads(config.read_text())["modes"]
+    assert saved["vx_gain"] == 3.5 and saved["vx_max"] == 0.3 and saved["vy_gain"] == 2.0

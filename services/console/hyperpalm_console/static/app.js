@@ -188,6 +188,7 @@ function render() {
   renderJoints(v.joint_states);
   renderLatency(state.latency);
   renderServices(state.services);
+  renderParams(state.params);
 }
 
 // Red when the operator cannot (or should not) drive: the modes service says why an Open
@@ -316,6 +317,68 @@ function renderServices(rows) {
     rows.map((s) => `<tr data-service="${escapeHtml(s.service)}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${escapeHtml(s.service)}</td><td>${s.status}</td>` +
       `<td>${fmt(s.tick_hz, 1)}</td><td>${fmt(s.cpu_s, 1)}</td><td>${fmt(s.rss_mb, 0)}</td><td>${s.malformed}</td><td class="muted">${escapeHtml(s.detail)}</td></tr>`).join("");
 }
+
+// --- live settings ----------------------------------------------------------------------
+// One table per service, built once per setting; a field being edited is never overwritten.
+function paramInput(service, name) {
+  const id = `param-${service}-${name}`;
+  let input = $(id);
+  if (input) return input;
+  let table = $(`params-${service}`);
+  if (!table) {
+    const box = document.createElement("div");
+    box.className = "param-service";
+    const title = document.createElement("h3");
+    title.textContent = service;
+    table = document.createElement("table");
+    table.id = `params-${service}`;
+    table.className = "kv";
+    box.append(title, table);
+    $("params").append(box);
+  }
+  const row = table.insertRow();
+  const th = document.createElement("th");
+  th.textContent = name;
+  row.append(th);
+  input = document.createElement("input");
+  input.id = id;
+  input.dataset.service = service;
+  input.dataset.name = name;
+  input.size = 8;
+  input.addEventListener("keydown", (ev) => { if (ev.key === "Enter") input.blur(); });
+  input.addEventListener("change", () => {
+    const text = input.value.trim();
+    const value = text !== "" && !Number.isNaN(Number(text)) ? Number(text) : text;
+    send({ type: "param_set", service, name, value });
+    setText("param-status", `${service}.${name} → ${text}…`);
+  });
+  row.insertCell().append(input);
+  return input;
+}
+
+function renderParams(p) {
+  if (!p) return;
+  const services = Object.entries(p.services);
+  $("params-none").hidden = services.length > 0;
+  for (const [service, values] of services) {
+    for (const [name, value] of Object.entries(values)) {
+      const input = paramInput(service, name);
+      if (document.activeElement !== input && input.value !== String(value)) input.value = String(value);
+    }
+  }
+  for (const box of document.querySelectorAll(".param-service")) {
+    box.hidden = !(box.querySelector("h3").textContent in p.services);
+  }
+  if (p.last) {
+    const l = p.last;
+    const text = l.ok ? `${l.what} ${l.detail}` : `${l.what} refused: ${l.detail}`;
+    const el = $("param-status");
+    setText("param-status", text);
+    el.className = l.ok ? "muted" : "error";
+  }
+  setText("param-file", `(${p.config})`);
+}
+$("param-save").addEventListener("click", () => send({ type: "param_save" }));
 
 function escapeHtml(s) {
   return String(s).replace(/[&<>"']/g, (ch) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[ch]);
