@@ -40,6 +40,12 @@ def render(services: tuple[ServiceManifest, ...]) -> str:
             f"| `{query}` (queryable) | {message.__name__} | query | "
             f"{_names(serves)} → {_names(asks)} |"
         )
+    request, reply = keys.PARAM_MESSAGES[keys.PARAMS_SET]
+    rows.append(
+        f"| `{_template(keys.PARAMS)}`, `{_template(keys.PARAMS_SET)}` (queryables) | "
+        f"{request.__name__} → {reply.__name__} | query | every service → console, "
+        "`hyperpalm param` |"
+    )
     readers = [s for s in services if keys.HEALTH in s.subscribes]
     rows.append(
         f"| `{_template(keys.HEALTH.name)}`, liveliness `{_template(keys.ALIVE)}` | "
