@@ -13,7 +13,7 @@ def test_short_soak_no_lost_safety_messages_no_growth() -> None:
     for name in ("hyperpalm_camera", "hyperpalm_gesture", "hyperpalm_pose", "hyperpalm_modes"):
         pytest.importorskip(name)
     # One e-stop at 40 s: after a reset the robot drives only on the demo hand's next fresh
-    # Open, so the ~21 s demo loop needs time to drive before it.
+    # Open, so the demo loop (50 s, an engagement every ~17 s) needs time to drive before it.
     out = soak.run(duration_s=60.0, estop_period_s=40.0)
     assert out["dead"] == {}
     estop = out["estop"]

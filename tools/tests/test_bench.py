@@ -140,8 +140,9 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     # modes from driving at all on a loaded machine, leaving the robot stages empty.
     monkeypatch.setenv("HYPERPALM_MODES_MIN_INPUT_HZ", "4")
     monkeypatch.setenv("HYPERPALM_MODES_MAX_LATENCY_MS", "600")
-    # 45 s covers two loops of the 21 s demo session: the first Open may come before the
-    # robot has stood up, and the interlock then waits for the next loop's Open edge.
+    # 45 s covers the demo session's first two engagements (One's Open ~7 s in, Two's ~26 s):
+    # the first may come before the robot has stood up, and the interlock then waits for the
+    # next Open edge.
     report = run_bench(duration_s=45.0, fps=30.0, warmup_s=3.0, floor_s=5.0)
     assert not report["dead_services"], report["log"]
     floor = report["floor"]

@@ -119,9 +119,15 @@ def test_yaw_wraps_around() -> None:
 
 
 def test_status_words_read_as_states() -> None:
-    def safety(layer: SafetyLayer, **kw: bool) -> SafetyState:
-        args = {"estopped": False, "torque_enabled": True} | kw
-        return SafetyState(header=Header.make("servo_bridge", 1), layer=layer, **args)
+    def safety(
+        layer: SafetyLayer, estopped: bool = False, torque_enabled: bool = True
+    ) -> SafetyState:
+        return SafetyState(
+            header=Header.make("servo_bridge", 1),
+            layer=layer,
+            estopped=estopped,
+            torque_enabled=torque_enabled,
+        )
 
     assert safety_word(safety(SafetyLayer.NONE)) == "safety=ok"
     assert safety_word(safety(SafetyLayer.ESTOP, estopped=True)) == "safety=E-STOPPED"

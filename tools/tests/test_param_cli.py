@@ -47,11 +47,11 @@ def services() -> Iterator[dict[str, str]]:
         ]
         try:
             for name in ("modes", "servo_bridge"):
-                assert wait_for(
-                    lambda name=name: param(env, "get", name, "--timeout", "1").returncode == 0,
-                    timeout_s=90,
-                    period_s=0.5,
-                ), f"{name} never answered"
+
+                def answers(name: str = name) -> bool:
+                    return param(env, "get", name, "--timeout", "1").returncode == 0
+
+                assert wait_for(answers, timeout_s=90, period_s=0.5), f"{name} never answered"
             yield env
         finally:
             for p in procs:

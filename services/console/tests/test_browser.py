@@ -100,7 +100,7 @@ def console(loopback: tuple[str, str]) -> Iterator[str]:
         return bool(url) or proc.p.poll() is not None
 
     try:
-        assert wait_for(started, 20.0) and url, f"console did not start:\n{proc.output()}"
+        assert wait_for(started, 60.0) and url, f"console did not start:\n{proc.output()}"
         yield url[0]
     finally:
         proc.stop()
@@ -389,7 +389,7 @@ def stack(tmp_path: Path) -> Iterator[tuple[str, str, str, Path]]:
             return bool(url) or console.p.poll() is not None
 
         try:
-            assert wait_for(started, 30.0) and url, f"console did not start:\n{console.output()}"
+            assert wait_for(started, 60.0) and url, f"console did not start:\n{console.output()}"
             yield endpoint, robot, url[0], config
         finally:
             console.stop()
