@@ -141,3 +141,50 @@ def test_status_words_read_as_states() -> None:
         velocity_mps=(0.3, 0.4, 0.0),
     )
     assert robot_line(body) == "robot v=0.50m/s h=0.183m rpy=(+1,-3,+45)°"
+
+
+def test_monitor_feeds_the_check_from_the_bus() -> None:
+    """The demo monitor's wiring: mode states and body states off the bus into the check."""
+    from hyperpalm_runtime.bus import MemoryBus
+    from hyperpalm_schemas import keys, now_ns
+    from hyperpalm_tools.demo_monitor import DemoMonitor
+
+    bus = MemoryBus("hp1")
+    monitor = DemoMonitor(bus, period_s=3600.0)
+    t0 = now_ns() - 60_000_000_000  # in the past: the bus drops what is stamped ahead of now
+
+    def body(t_s: float, x: float, yaw: float) -> BodyState:
+        return BodyState(
+            header=Header(source="servo_bridge", seq=1, stamp_ns=t0 + int(t_s * 1e9)),
+            position_m=(x, 0.0, 0.2),
+            quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
+            euler_deg=(0.0, 0.0, yaw),
+        )
+
+    try:
+        t = 0.0
+        for mode, speed, turn in (
+            (ControlMode.LINEAR, 0.15, 0.0),
+            (ControlMode.ANGULAR, 0.0, 20.0),
+            (ControlMode.BOTH, 0.15, 20.0),
+        ):
+            engaged = state(mode, ModePhase.ACTIVE)
+            stamp = engaged.header.model_copy(update={"stamp_ns": t0 + int(t * 1e9)})
+            bus.publish(keys.MODE_STATE, engaged.model_copy(update={"header": stamp}))
+            x = yaw = 0.0
+            for _ in range(80):
+                bus.publish(keys.BODY_STATE, body(t, x, yaw))
+                monitor.sample()
+                t, x, yaw = t + 0.05, x + speed * 0.05, yaw + turn * 0.05
+            closed = state(mode, ModePhase.ARMED, "Close: stopped")
+            stamp = closed.header.model_copy(update={"stamp_ns": t0 + int(t * 1e9)})
+            bus.publish(keys.MODE_STATE, closed.model_copy(update={"header": stamp}))
+            for _ in range(60):
+                bus.publish(keys.BODY_STATE, body(t, x, yaw))
+                monitor.sample()
+                t += 0.05
+        assert monitor.check.problems() == []
+        line = monitor.status_line()
+        assert "robot v=" in line and "mode:" in line and "state:" not in line
+    finally:
+        monitor.close()
