@@ -80,4 +80,16 @@ def test_demo_driver_plays_the_scripted_session_in_order() -> None:
         assert d.last is not None
         if not seen or seen[-1] != d.last.pose:
             seen.append(d.last.pose)
-    assert seen == ["three", "open", "close"]
+    # The shipped session: a fist, then each mode's gesture, an Open and a fist in turn.
+    assert seen == [
+        "close",
+        "one",
+        "open",
+        "close",
+        "two",
+        "open",
+        "close",
+        "three",
+        "open",
+        "close",
+    ]
