@@ -4,7 +4,7 @@
 
 Runs MediaPipe's HandLandmarker (the bundle ``make hand-model`` builds) offline in IMAGE mode on
 every photo of ``$HYPERPALM_DATA/gestures/images/sign-language-digits`` (padded to 200x200, as
-the data README advises) and writes ``hyperpalm_pose/sim/hands/sign_digits.npz``: the world
+the data README advises) and writes ``hyperpalm_pose/sim/data/sign_digits.npz``: the world
 landmarks in 0.1 mm (int16), handedness, digit and photo number. Attribution: that folder's
 README and LICENSE (Apache-2.0, ardamavi/Sign-Language-Digits-Dataset).
 """
@@ -19,7 +19,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from hyperpalm_pose.sim.hands import DATASET
+from hyperpalm_pose.sim.real_hands import DATASET
 
 SOURCE = Path("gestures/images/sign-language-digits")
 

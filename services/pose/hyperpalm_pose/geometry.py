@@ -47,6 +47,18 @@ def palm_normal_sign(points: F64) -> F64:
     return normalize(cross3(across, along))
 
 
+def palm_frame(points: F64) -> tuple[F64, F64]:
+    """(palm centre, hand axes as columns) of 21 landmarks in any frame: the best plane of the
+    wrist and four knuckles, its normal on the palm side (``palm_normal_sign``), y towards the
+    middle knuckle. Real palms are not flat; the plane is the least-squares one."""
+    palm = points[list(PALM)]
+    centre = palm.mean(axis=0)
+    normal = np.linalg.svd(palm - centre)[2][2]
+    if np.dot(normal, palm_normal_sign(points)) < 0:
+        normal = -normal
+    return centre, frame_from_axes(points[MIDDLE_MCP] - points[WRIST], normal)
+
+
 def kabsch(src: F64, dst: F64, w: F64 | None = None) -> tuple[F64, F64]:
     """Rotation R and translation t minimising sum w |R src + t - dst|²."""
     w = np.ones(len(src)) if w is None else w

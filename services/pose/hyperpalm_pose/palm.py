@@ -41,11 +41,40 @@ def fan_pattern(rows: int) -> F64:
 FAN = fan_pattern(12)
 
 
-def palm_samples(depth: np.ndarray, uv: F64, k: Intrinsics, shrink: float) -> tuple[F64, float]:
+def finger_segments(uv: F64) -> tuple[F64, F64]:
+    """2-D segments (starts, ends) of the fingers beyond the middle of their first phalanx and
+    of the thumb beyond its MCP: what can lie in front of the palm when a finger curls."""
+    starts, ends = [], []
+    for base in (5, 9, 13, 17):
+        chain = [0.5 * (uv[base] + uv[base + 1]), uv[base + 1], uv[base + 2], uv[base + 3]]
+        starts += chain[:-1]
+        ends += chain[1:]
+    starts += [uv[2], uv[3]]
+    ends += [uv[3], uv[4]]
+    return np.array(starts), np.array(ends)
+
+
+def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
+    """True for pixels farther than ``radius_px`` from every finger segment (image plane)."""
+    a, b = finger_segments(uv)
+    ab = b - a
+    t = np.einsum("nsk,sk->ns", px[:, None, :] - a[None], ab) / np.maximum(
+        np.einsum("sk,sk->s", ab, ab), 1e-9
+    )
+    closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+    d2 = np.sum((px[:, None, :] - closest) ** 2, axis=-1)
+    return np.asarray(d2.min(axis=1) > radius_px**2)
+
+
+def palm_samples(
+    depth: np.ndarray, uv: F64, k: Intrinsics, shrink: float, finger_m: float = 0.0
+) -> tuple[F64, float]:
     """3-D points of valid depth inside the shrunken palm polygon; (points, valid fraction).
 
     The polygon is split into a fan of triangles around its centroid, each sampled on a fixed
     barycentric grid: no per-pixel inside test, a constant number of samples at any distance.
+    With ``finger_m`` > 0, samples within that distance (at the palm's depth) of a finger or
+    thumb in the image are left out: a curled finger in front of the palm is not palm.
     """
     poly = uv[list(PALM_OUTLINE)]
     c = poly.mean(axis=0)
@@ -62,5 +91,26 @@ def palm_samples(depth: np.ndarray, uv: F64, k: Intrinsics, shrink: float) -> tu
     ui, vi = ui[inside], vi[inside]
     z = depth[vi, ui].astype(np.float64)
     ok = z > 0
+    considered = len(px)
+    if finger_m > 0 and ok.any():
+        radius = finger_m * k.fx / float(np.median(z[ok]))
+        free = far_from_fingers(np.column_stack([ui, vi]).astype(np.float64), uv, radius)
+        if free.sum() >= 24:  # else the palm is all but hidden: keep what there is
+            ok &= free
+            considered -= int((~free).sum())
     pts = k.deproject(ui[ok].astype(np.float64), vi[ok].astype(np.float64), z[ok])
-    return pts, float(ok.sum() / len(px))
+    return pts, float(ok.sum() / max(considered, 1))
+
+
+def knuckle_gap(
+    depth: np.ndarray, uv: F64, rays: F64, c: F64, n: F64, near_m: float, band_m: float
+) -> float:
+    """Median distance (m, along z) between the depth at these palm landmarks and the skin
+    plane (point ``c``, normal ``n``) on their rays; 0 when none has depth. A plane fitted to
+    something else than the palm (a thumb or fingers across it) misses the knuckles."""
+    z = patch_depth(depth, uv, 2, near_m, band_m)
+    ok = z > 0
+    if not ok.any():
+        return 0.0
+    on_plane = (np.dot(c, n) / (rays[ok] @ n)) * rays[ok][:, 2]
+    return float(np.median(np.abs(z[ok] - on_plane)))

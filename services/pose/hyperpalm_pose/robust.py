@@ -2,17 +2,27 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from hyperpalm_pose.consistency import UNTRUSTED_QUALITY, MotionGate, world_normal_deg
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.filters import PoseFilter
-from hyperpalm_pose.geometry import F64, PALM, cross3, fit_plane_tls, frame_from_axes, normalize
+from hyperpalm_pose.geometry import (
+    F64,
+    PALM,
+    cross3,
+    fit_plane_tls,
+    frame_from_axes,
+    normalize,
+    palm_frame,
+)
 from hyperpalm_pose.nodepth import estimate_without_depth
-from hyperpalm_pose.palm import palm_samples, patch_depth
+from hyperpalm_pose.palm import knuckle_gap, palm_samples, patch_depth
 from hyperpalm_pose.registry import register
+from hyperpalm_pose.shapefit import fit_shape
 from hyperpalm_pose.windows import sample_windows
 from hyperpalm_schemas.camera_model import Intrinsics
 from hyperpalm_schemas.rotations import planar_rotation
@@ -45,8 +55,16 @@ class RobustOptions:
     shrink: float = 0.8
     palm_half_thickness_m: float = 0.0125
     outlier_m: float = 0.007
+    finger_m: float = 0.012
+    """Palm depth samples this close to a finger in the image are left out (0: keep all)."""
     reference_frames: int = 30
     fps: float = 30.0
+    max_world_deg: float = 20.0
+    """The plane's normal may differ this much from the world landmarks' palm normal."""
+    world_weight: int = 5
+    """The world landmarks' palm counts as this many frames when the track's palm is learned."""
+    max_gap_mm: float = 12.0
+    """Median distance of the palm landmarks' own depth from the skin plane, at most."""
 
 
 class RobustEstimator(PoseEstimator):
@@ -57,12 +75,21 @@ class RobustEstimator(PoseEstimator):
     def __init__(self, options: RobustOptions | None = None) -> None:
         self.o = options or RobustOptions()
         self.filter = PoseFilter(self.o.min_cutoff_hz, self.o.beta_pos, self.o.beta_rot)
+        self.gate = MotionGate()
         self.reset()
 
     def reset(self) -> None:
+        self._trusted: tuple[F64, F64] | None = None
         self.reference: F64 | None = None
         self.ref_count = 0
         self.frames = 0
+        self.filter.reset()
+        self.gate.reset()
+
+    def _restart(self) -> None:
+        """The track's continuity restarted: learn the palm again, forget the filter."""
+        self.reference = None
+        self.ref_count = 0
         self.filter.reset()
 
     def estimate(
@@ -77,11 +104,11 @@ class RobustEstimator(PoseEstimator):
         uv = np.asarray(landmarks_px, dtype=np.float64)[:, :2]
         t_s = self.frames / o.fps if stamp_s is None else stamp_s
         self.frames += 1
-        if depth_m is None or not np.isfinite(uv).all():
-            return estimate_without_depth(uv, k, world_m, self.method)
-        plane = self._plane(depth_m, uv, k)
-        if plane is None:
-            return estimate_without_depth(uv, k, world_m, self.method)
+        plane = None
+        if depth_m is not None and np.isfinite(uv).all():
+            plane = self._plane(depth_m, uv, k)
+        if depth_m is None or plane is None:
+            return self.without_depth(uv, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
         palm_uv = uv[list(PALM)]
         rays = k.rays(palm_uv)
@@ -98,26 +125,87 @@ class RobustEstimator(PoseEstimator):
             z = patch_depth(depth_m, palm_uv, 2, z_ref, o.band_m)
             pts = k.deproject(palm_uv[:, 0], palm_uv[:, 1], z + o.palm_half_thickness_m)
             pts = np.where((z > 0)[:, None], pts, on_plane)
+        local: F64 | None = None
+        keep = np.ones(5, dtype=bool)
         if o.procrustes:
-            rotation, position, inliers = self._rigid_fit(pts, n)
+            rotation, position, keep, local = self._rigid_fit(pts, n, world_m)
         else:
             rotation = frame_from_axes(pts[_M] - pts[_W], n)
-            position, inliers = pts.mean(axis=0), 5
-        if o.one_euro:
-            filtered, rotation = self.filter(position, rotation, t_s)
-            position = filtered if o.filter_position else position
-        quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
-        details = {"plane_rms_mm": 1000 * rms, "palm_valid": valid_frac, "inliers": float(inliers)}
-        return PoseResult(
-            position, rotation, float(np.clip(quality, 0.35, 1.0)), True, self.method, details
+            position = pts.mean(axis=0)
+        inliers = int(keep.sum())
+        # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
+        # depth at the palm landmarks themselves against the fitted skin plane.
+        world_deg = world_normal_deg(n, world_m)
+        gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
+        geometry_ok = world_deg <= o.max_world_deg and gap_mm <= o.max_gap_mm
+        continuous, restarted = self.gate.check(t_s, position, rotation) if geometry_ok else (
+            False, False
         )
+        if restarted:
+            self._restart()
+        trusted = geometry_ok and continuous
+        if trusted:
+            if local is not None:
+                self._learn(local, keep)
+            if o.one_euro:
+                filtered, rotation = self.filter(position, rotation, t_s)
+                position = filtered if o.filter_position else position
+            self._trusted = (position, rotation)
+        else:
+            position, rotation = self._fallback(uv, world_m, depth_m, k, z_ref, position, rotation)
+        quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
+        quality = float(np.clip(quality, 0.35, 1.0))
+        if not trusted:
+            quality = min(quality, UNTRUSTED_QUALITY)
+        details = {
+            "plane_rms_mm": 1000 * rms,
+            "palm_valid": valid_frac,
+            "inliers": float(inliers),
+            "world_deg": world_deg,
+            "knuckle_gap_mm": gap_mm,
+            "continuous": float(continuous),
+            "track": float(self.gate.track),
+        }
+        return PoseResult(position, rotation, quality, True, self.method, details)
+
+    def _fallback(
+        self,
+        uv: F64,
+        world_m: F64 | None,
+        depth: np.ndarray,
+        k: Intrinsics,
+        z_ref: float,
+        position: F64,
+        rotation: F64,
+    ) -> tuple[F64, F64]:
+        """The best guess for a frame the checks did not trust (it will not drive): the world
+        landmarks fitted to the landmarks' depth, else the last trusted pose, else the raw one."""
+        if world_m is not None and np.isfinite(world_m).all():
+            fit = fit_shape(uv, world_m, depth, k, z_ref, self.o.band_m)
+            if fit is not None:
+                return fit[0], fit[1]
+        if self._trusted is not None:
+            return self._trusted
+        return position, rotation
+
+    def without_depth(
+        self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
+    ) -> PoseResult | None:
+        """The no-depth path, through the same continuity gate as depth frames."""
+        res = estimate_without_depth(uv, k, world_m, self.method)
+        if res is None:
+            return None
+        continuous, _ = self.gate.check(t_s, res.position_m, res.rotation)
+        details = {**res.details, "continuous": float(continuous), "track": float(self.gate.track)}
+        quality = res.quality if continuous else min(res.quality, UNTRUSTED_QUALITY)
+        return replace(res, quality=quality, details=details)
 
     def _plane(
         self, depth: np.ndarray, uv: F64, k: Intrinsics
     ) -> tuple[F64, F64, float, float, float] | None:
         o = self.o
         if o.palm_cloud:
-            pts, valid_frac = palm_samples(depth, uv, k, o.shrink)
+            pts, valid_frac = palm_samples(depth, uv, k, o.shrink, o.finger_m)
         else:
             uu, vv, zz = sample_windows(depth, uv, 7)
             ok = zz > 0
@@ -147,12 +235,24 @@ class RobustEstimator(PoseEstimator):
             c, n, rms = fit_plane_tls(pts, w)
         return c, n, rms, valid_frac, z_ref
 
-    def _rigid_fit(self, pts: F64, n: F64) -> tuple[F64, F64, int]:
-        """Rotation (z = n), palm centre and inlier count, by 2-D Procrustes in the plane."""
+    def _rigid_fit(
+        self, pts: F64, n: F64, world_m: F64 | None
+    ) -> tuple[F64, F64, np.ndarray, F64]:
+        """Rotation (z = n), palm centre, inlier mask and the points in hand coordinates, by
+        2-D Procrustes in the plane against the track's palm."""
         o = self.o
         if self.reference is None:
             base = frame_from_axes(pts[_M] - pts[_W], n)
-            self.reference = ((pts - pts.mean(axis=0)) @ base)[:, :2]
+            seen = ((pts - pts.mean(axis=0)) @ base)[:, :2]
+            self.reference = seen
+            if world_m is not None and np.isfinite(world_m).all():
+                # The world landmarks' palm has no 2-D outliers: a steadier start than one
+                # frame's pixels, at the size this frame shows.
+                centre, axes = palm_frame(np.asarray(world_m, dtype=np.float64))
+                own = ((np.asarray(world_m)[list(PALM)] - centre) @ axes)[:, :2]
+                size = np.sum(np.linalg.norm(seen, axis=1)) / np.sum(np.linalg.norm(own, axis=1))
+                self.reference = own * size
+                self.ref_count = o.world_weight
         e1 = normalize(cross3(np.array([0.0, 1.0, 0.0]), n))
         if np.linalg.norm(e1) < 0.5:
             e1 = normalize(cross3(np.array([1.0, 0.0, 0.0]), n))
@@ -160,24 +260,30 @@ class RobustEstimator(PoseEstimator):
         q = np.column_stack([pts @ e1, pts @ e2])
         keep = np.ones(5, dtype=bool)
         ang, t = procrustes_2d(self.reference, q, keep)
-        if o.reject_outliers:
-            res = np.linalg.norm(apply_2d(self.reference, ang, t) - q, axis=1)
+        # Up to two palm landmarks may be off (MediaPipe's jumps); three still fix the palm.
+        while o.reject_outliers and keep.sum() > 3:
+            res = np.where(keep, np.linalg.norm(apply_2d(self.reference, ang, t) - q, axis=1), 0)
             worst = int(np.argmax(res))
-            if res[worst] > o.outlier_m:
-                keep[worst] = False
-                ang, t = procrustes_2d(self.reference, q, keep)
+            if res[worst] <= o.outlier_m:
+                break
+            keep[worst] = False
+            ang, t = procrustes_2d(self.reference, q, keep)
         x = np.cos(ang) * e1 + np.sin(ang) * e2
         y = cross3(n, x)
         rotation = np.column_stack([x, y, n])
         surface = t[0] * e1 + t[1] * e2 + np.dot(pts.mean(axis=0), n) * n
-        if self.ref_count < o.reference_frames:
-            # Learn this hand's palm: running mean of the inliers in hand coordinates.
-            local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
-            self.ref_count += 1
-            upd = self.reference + (local - self.reference) / self.ref_count
-            self.reference = np.where(keep[:, None], upd, self.reference)
-            self.reference = self.reference - self.reference.mean(axis=0)
-        return rotation, surface, int(keep.sum())
+        local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
+        return rotation, surface, keep, local
+
+    def _learn(self, local: F64, keep: np.ndarray) -> None:
+        """Learn this hand's palm over the track's first trusted frames: a running mean of the
+        inliers in hand coordinates."""
+        if self.reference is None or self.ref_count >= self.o.reference_frames + self.o.world_weight:
+            return
+        self.ref_count += 1
+        upd = self.reference + (local - self.reference) / self.ref_count
+        self.reference = np.where(keep[:, None], upd, self.reference)
+        self.reference = self.reference - self.reference.mean(axis=0)
 
 
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:

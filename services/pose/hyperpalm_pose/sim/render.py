@@ -35,6 +35,9 @@ class SensorModel:
     landmark_bias_px: float = 1.0
     outlier_rate: float = 0.1
     outlier_px: tuple[float, float] = (8.0, 25.0)
+    landmark_outlier_rate: float = 0.0
+    """Each landmark, each frame, jumps by ``outlier_px`` with this chance (on top of the
+    frame-level ``outlier_rate``)."""
 
 
 def capsule_hits(d: F64, pa: F64, pb: F64, ra: float) -> F64:
@@ -193,4 +196,9 @@ class LandmarkNoise:
             i = rng.integers(21)
             ang = rng.uniform(0, 2 * np.pi)
             out[i] += rng.uniform(*s.outlier_px) * np.array([np.cos(ang), np.sin(ang)])
+        if s.landmark_outlier_rate > 0:
+            jump = rng.random(21) < s.landmark_outlier_rate
+            ang = rng.uniform(0, 2 * np.pi, 21)
+            size = rng.uniform(*s.outlier_px, 21)
+            out[jump] += (size[:, None] * np.column_stack([np.cos(ang), np.sin(ang)]))[jump]
         return out
