@@ -55,6 +55,10 @@ class ModeState(Message):
         description="why the operator cannot engage now (robot not ready, input too slow or "
         "late, clocks apart); '' when an Open may engage",
     )
+    no_depth: StrictBool = Field(
+        default=False,
+        description="driving on poses without depth (a webcam): the no-depth gains and limits",
+    )
 
 
 class BodyCommand(Message):

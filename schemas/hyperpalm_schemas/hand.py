@@ -89,6 +89,17 @@ class HandPose(Message):
     has_depth: StrictBool = False
     method: str = Field(default="robust", max_length=32)
     processing_ms: float = Field(default=0.0, ge=0.0)
+    track: int = Field(
+        default=0,
+        ge=0,
+        description="continuity: changes when the estimate restarts (a new hand, or poses that "
+        "could not have followed the earlier ones); motion across a change is not the hand's",
+    )
+    note: str = Field(
+        default="",
+        max_length=80,
+        description="why the quality is low: no depth, palm hidden, a jump no hand can make",
+    )
 
     @field_validator("quaternion_wxyz")
     @classmethod

@@ -21,10 +21,14 @@ class PoseResult:
     rotation: F64
     """Hand axes as columns (x, y=towards the fingers, z=palm normal), shape (3, 3)."""
     quality: float
-    """0..1: how much to trust this frame; below 0.35 is the no-depth fallback."""
+    """0..1: how much to trust this frame; below ``DRIVE_QUALITY`` (0.5) it must not drive."""
     has_depth: bool
     method: str
     details: dict[str, float] = field(default_factory=dict)
+    track: int = 0
+    """Changes when continuity restarts: motion across a change is not the hand's."""
+    note: str = ""
+    """Why the quality is low ('' when nothing is wrong)."""
 
     @property
     def quaternion_wxyz(self) -> F64:

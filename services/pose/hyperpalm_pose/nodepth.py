@@ -11,17 +11,16 @@ from hyperpalm_pose.geometry import (
     PALM,
     R_REF,
     WRIST,
-    frame_from_axes,
     kabsch,
-    palm_normal_sign,
+    palm_frame,
 )
 from hyperpalm_schemas.camera_model import Intrinsics
 
-PALM_LENGTH_M = 0.09
-"""Hand-size prior: wrist to middle knuckle of an average adult hand."""
-
-QUALITY_WORLD = 0.3
+QUALITY_WORLD = 0.65
+"""The best no-depth quality: above the drive threshold (0.5), below a good depth frame."""
 QUALITY_TEMPLATE = 0.15
+FIT_SCALE = 0.12
+"""Reprojection error, as a share of the palm's length in pixels, that costs a factor e."""
 
 # Template right palm in hand axes (x thumb side, y fingers, z palm normal), metres, wrist+MCPs.
 TEMPLATE_PALM: F64 = np.array(
@@ -58,27 +57,47 @@ def pose_from_template(uv_palm: F64, k: Intrinsics, template: F64) -> tuple[F64,
 
 
 def estimate_without_depth(
-    uv: F64, k: Intrinsics, world_m: F64 | None, method: str
+    uv: F64, k: Intrinsics, world_m: F64 | None, method: str, palm_length_m: float = 0.0
 ) -> PoseResult | None:
-    """A low-quality pose from pixels alone; None if the landmarks are unusable."""
+    """A pose from pixels alone; None if the landmarks are unusable.
+
+    With world landmarks: their shape at MediaPipe's own metric scale (or rescaled to an
+    enrolled ``palm_length_m``, wrist to middle knuckle) gives the rotation (their axes are
+    the camera's) and, through the projection equations, the translation; the quality says
+    how well that shape explains the pixels, at most ``QUALITY_WORLD``. Without them a template
+    palm is fitted to the five palm pixels (``QUALITY_TEMPLATE``: never enough to drive).
+    """
     if not np.isfinite(uv).all():
         return None
     if world_m is not None and np.isfinite(world_m).all():
         world = np.asarray(world_m, dtype=np.float64)
-        length = np.linalg.norm(world[MIDDLE_MCP] - world[WRIST])
+        length = float(np.linalg.norm(world[MIDDLE_MCP] - world[WRIST]))
         if length < 1e-4:
             return None
-        world = world * (PALM_LENGTH_M / length)
-        # MediaPipe world axes are camera-aligned, so only the translation is unknown.
+        if palm_length_m > 0:
+            world = world * (palm_length_m / length)
         t = solve_translation(world, uv, k)
-        palm = world[list(PALM)]
-        rotation = frame_from_axes(palm[2] - palm[0], palm_normal_sign(world))
-        position = palm.mean(axis=0) + t
-        quality = QUALITY_WORLD
+        # MediaPipe's pixel jumps: re-solve without landmarks far off the projected shape.
+        res = np.linalg.norm(k.project(world + t) - uv, axis=1)
+        keep = res <= max(3.0 * float(np.median(res)), 3.0)
+        if keep.sum() >= 8 and not keep.all():
+            t = solve_translation(world[keep], uv[keep], k)
+            res = np.linalg.norm(k.project(world + t) - uv, axis=1)
+        centre, rotation = palm_frame(world)
+        position = centre + t
+        palm_px = float(np.linalg.norm(uv[MIDDLE_MCP] - uv[WRIST]))
+        fit = float(np.median(res)) / max(palm_px, 1.0)
+        # A shape that explains the pixels to a few per cent of the palm is a hand seen right;
+        # MediaPipe's jumps or a wrong 3-D shape leave more.
+        quality = QUALITY_WORLD * float(np.exp(-((fit / FIT_SCALE) ** 2)))
+        details = {"no_depth": 1.0, "reprojection": fit}
+        note = "no depth: pose from landmarks and hand size"
     else:
         template = TEMPLATE_PALM - TEMPLATE_PALM.mean(axis=0)
         r, t = pose_from_template(uv[list(PALM)], k, template)
         rotation, position, quality = r, t, QUALITY_TEMPLATE
+        details = {"no_depth": 1.0}
+        note = "no depth and no world landmarks: template palm"
     if position[2] <= 0.05 or not np.isfinite(position).all():
         return None
-    return PoseResult(position, rotation, quality, False, method, {"no_depth": 1.0})
+    return PoseResult(position, rotation, quality, False, method, details, note=note)

@@ -63,6 +63,10 @@ class RobustOptions:
     """The plane's normal may differ this much from the world landmarks' palm normal."""
     world_weight: int = 5
     """The world landmarks' palm counts as this many frames when the track's palm is learned."""
+    palm_length_m: float = 0.0
+    """Enrolled hand size (wrist to middle knuckle) for the no-depth path; 0: MediaPipe's."""
+    nodepth_cutoff_hz: float = 1.5
+    nodepth_beta: float = 20.0
     max_gap_mm: float = 12.0
     """Median distance of the palm landmarks' own depth from the skin plane, at most."""
 
@@ -73,8 +77,9 @@ class RobustEstimator(PoseEstimator):
     method = "robust"
 
     def __init__(self, options: RobustOptions | None = None) -> None:
-        self.o = options or RobustOptions()
+        self.o = o = options or RobustOptions()
         self.filter = PoseFilter(self.o.min_cutoff_hz, self.o.beta_pos, self.o.beta_rot)
+        self.nodepth_filter = PoseFilter(o.nodepth_cutoff_hz, o.nodepth_beta, o.beta_rot)
         self.gate = MotionGate()
         self.reset()
 
@@ -84,6 +89,7 @@ class RobustEstimator(PoseEstimator):
         self.ref_count = 0
         self.frames = 0
         self.filter.reset()
+        self.nodepth_filter.reset()
         self.gate.reset()
 
     def _restart(self) -> None:
@@ -164,9 +170,15 @@ class RobustEstimator(PoseEstimator):
             "world_deg": world_deg,
             "knuckle_gap_mm": gap_mm,
             "continuous": float(continuous),
-            "track": float(self.gate.track),
         }
-        return PoseResult(position, rotation, quality, True, self.method, details)
+        note = ""
+        if not geometry_ok:
+            note = "palm hidden or off the landmarks' geometry"
+        elif not continuous:
+            note = "jump: not a motion a hand can make in one frame"
+        return PoseResult(
+            position, rotation, quality, True, self.method, details, self.gate.track, note
+        )
 
     def _fallback(
         self,
@@ -191,14 +203,31 @@ class RobustEstimator(PoseEstimator):
     def without_depth(
         self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
     ) -> PoseResult | None:
-        """The no-depth path, through the same continuity gate as depth frames."""
-        res = estimate_without_depth(uv, k, world_m, self.method)
+        """The no-depth path, through the same continuity gate as depth frames; its position
+        is filtered too (depth from hand size jitters with every landmark)."""
+        res = estimate_without_depth(uv, k, world_m, self.method, self.o.palm_length_m)
         if res is None:
             return None
-        continuous, _ = self.gate.check(t_s, res.position_m, res.rotation)
-        details = {**res.details, "continuous": float(continuous), "track": float(self.gate.track)}
+        continuous, restarted = self.gate.check(t_s, res.position_m, res.rotation)
+        if restarted:
+            self.nodepth_filter.reset()
+        position, rotation = res.position_m, res.rotation
+        note = res.note
+        if continuous:
+            position, rotation = self.nodepth_filter(position, rotation, t_s)
+        else:
+            note = "jump: not a motion a hand can make in one frame"
+        details = {**res.details, "continuous": float(continuous)}
         quality = res.quality if continuous else min(res.quality, UNTRUSTED_QUALITY)
-        return replace(res, quality=quality, details=details)
+        return replace(
+            res,
+            position_m=position,
+            rotation=rotation,
+            quality=quality,
+            details=details,
+            track=self.gate.track,
+            note=note,
+        )
 
     def _plane(
         self, depth: np.ndarray, uv: F64, k: Intrinsics

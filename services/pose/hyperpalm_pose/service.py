@@ -118,6 +118,8 @@ class PoseService(Service):
                     has_depth=result.has_depth,
                     method=method,
                     processing_ms=ms,
+                    track=result.track,
+                    note=result.note[:80],
                 )
             except ValueError as exc:  # NaN or out of range: say "no pose" rather than guess
                 log.debug("pose rejected on frame %d: %s", lm.frame_seq, exc)

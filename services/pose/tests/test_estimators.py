@@ -80,14 +80,16 @@ def test_no_depth_uses_world_landmarks(method: str, tilted_hand: PosedHand) -> N
     for depth in (None, np.zeros((K.height, K.width), np.float32)):
         res = est.estimate(tilted_hand.uv, depth, K, world_m=tilted_hand.world)
         assert res is not None and not res.has_depth
-        assert res.quality < 0.35
+        # Exact world landmarks explain the pixels: drivable, in the no-depth mode.
+        assert 0.5 <= res.quality <= 0.65
+        assert "no depth" in res.note
         assert np.linalg.norm(res.position_m - tilted_hand.pos) < 0.1 * tilted_hand.pos[2]
         assert geodesic_deg(res.rotation, tilted_hand.rot) < 10.0
 
 
 def test_no_depth_without_world_landmarks_still_places_the_hand(tilted_hand: PosedHand) -> None:
     res = create_estimator("robust").estimate(tilted_hand.uv, None, K)
-    assert res is not None and not res.has_depth and res.quality < 0.35
+    assert res is not None and not res.has_depth and res.quality < 0.5
     assert abs(res.position_m[2] - tilted_hand.pos[2]) < 0.15 * tilted_hand.pos[2]
 
 
@@ -118,3 +120,11 @@ def test_outlier_landmark_is_rejected(tilted_hand: PosedHand) -> None:
 def test_unknown_method() -> None:
     with pytest.raises(ValueError):
         create_estimator("magic")
+
+
+def test_no_depth_quality_drops_when_the_shape_does_not_explain_the_pixels(
+    tilted_hand: PosedHand,
+) -> None:
+    wrong = tilted_hand.world @ axis_rotation(0, np.radians(35)).T  # the world shape turned away
+    res = create_estimator("robust").estimate(tilted_hand.uv, None, K, world_m=wrong)
+    assert res is not None and res.quality < 0.5

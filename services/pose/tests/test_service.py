@@ -87,7 +87,8 @@ def test_lost_depth_frame_falls_back_without_mixing_frames(
     bus.publish(keys.DEPTH, depth_msg(9, FAR))  # frame 8's depth never came
     svc.tick(0)
     (pose,) = bus.messages(keys.HAND_POSE)
-    assert pose.frame_seq == 8 and pose.valid and not pose.has_depth and pose.quality < 0.35
+    assert pose.frame_seq == 8 and pose.valid and not pose.has_depth
+    assert pose.quality <= 0.65 and "no depth" in pose.note  # never a depth frame's quality
 
 
 def test_no_depth_camera_uses_the_fallback(rig: tuple[MemoryBus, PoseService]) -> None:
@@ -96,7 +97,8 @@ def test_no_depth_camera_uses_the_fallback(rig: tuple[MemoryBus, PoseService]) -
     bus.publish(keys.LANDMARKS, landmarks_msg(3, NEAR))
     svc.tick(0)
     (pose,) = bus.messages(keys.HAND_POSE)
-    assert pose.valid and not pose.has_depth and pose.quality < 0.35
+    assert pose.valid and not pose.has_depth
+    assert pose.quality <= 0.65 and "no depth" in pose.note
     assert abs(pose.position_m[2] - 0.5) < 0.05
     assert svc.health()[0].value == "degraded"
 
