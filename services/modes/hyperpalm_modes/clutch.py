@@ -9,12 +9,13 @@ only drains its inputs into it and publishes what it returns (Pupper's
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from hyperpalm_modes.events import EventLog
 from hyperpalm_modes.interlock import Interlock, Limits
 from hyperpalm_modes.mapping import Mapper, Motion, hand_delta
-from hyperpalm_modes.pairing import Frame, problem, too_old
+from hyperpalm_modes.nodepth import continues, frame_problem, nodepth_settings, pose_problem
+from hyperpalm_modes.pairing import Frame, too_old
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import (
     IDLE,
@@ -50,6 +51,7 @@ class Clutch:
     def __init__(self, s: ModesSettings) -> None:
         self.s = s
         self.mapper = Mapper(s)
+        self.nodepth_mapper = Mapper(nodepth_settings(s))
         self.state = IDLE
         self.debounce = Debouncer(s.confirm_frames)
         self.watchdog = Watchdog(
@@ -78,10 +80,17 @@ class Clutch:
         self.last_gesture = GestureLabel.NONE
         self._prev_trigger: Trigger | None = None
         self._last_hand_ns = 0
+        self.refused = ""
+        """Why the last Open could not engage on its pose ('' if it could or was no Open)."""
         self.reason = "started"
         self.transitions = 0
         self.changed = False
         """The state changed since the service last published it (it clears this)."""
+
+    @property
+    def no_depth(self) -> bool:
+        """Driving (active) on a latch without depth: the no-depth gains apply."""
+        return self._latched_hand is not None and not self._latched_hand.has_depth
 
     # --- inputs ------------------------------------------------------------------------
     def robot(self, now_ns: int, state: SafetyState) -> Stop | None:
@@ -98,8 +107,12 @@ class Clutch:
     def frame(self, frame: Frame, now_ns: int) -> Stop | None:
         """One paired camera frame; a stop to publish if it stopped driving."""
         g = frame.gesture
-        why = problem(frame, now_ns, self.s)
+        why = frame_problem(frame, now_ns, self.s)
         active = self.state.phase is ModePhase.ACTIVE
+        latched = self._latched_hand
+        if active and why is None and latched is not None and frame.pose is not None:
+            if continues(latched, frame.pose):
+                why = Trigger.LOW_QUALITY  # not the hand's motion: hold, then stop
         if why is Trigger.STALE:
             # Old input never drives, arms or engages; an old Close may still stop.
             if active:
@@ -122,7 +135,10 @@ class Clutch:
         out = None
         if trigger is not None:
             blocked = self.interlock.blocked(now_ns) if trigger is Trigger.OPEN else ""
-            t = step(self.state, trigger, can_engage=why is None, why=blocked)
+            pose_why = pose_problem(frame, why, self.s) if why is not None else ""
+            t = step(self.state, trigger, can_engage=why is None, why=blocked, pose_why=pose_why)
+            refusing = trigger is Trigger.OPEN and self.state.phase is ModePhase.ARMED
+            self.refused = f"Open refused: {pose_why}" if refusing and pose_why else ""
             out = self._apply(t, now_ns, frame, edge)
         self.interlock.label(now_ns, g.label is GestureLabel.OPEN)
         return out
@@ -157,6 +173,8 @@ class Clutch:
     ) -> Stop | None:
         if t.action is Action.ENGAGE and frame is not None and frame.pose is not None:
             self._latched_hand = self._drive = frame.pose
+            if not frame.pose.has_depth:
+                t = replace(t, reason=f"{t.reason} without depth: no-depth gains and limits")
             self._latched_body = self.commanded = self.commanded.held()
             self.watchdog.ok(now_ns)
         self.state = t.after
@@ -178,11 +196,12 @@ class Clutch:
 
     def _command(self, now_ns: int, dt: float) -> Drive:
         pose, latched = self._drive, self._latched_hand
+        mapper = self.nodepth_mapper if self.no_depth else self.mapper
         fresh = pose is not None and not too_old(pose, now_ns, self.s)
         if self.watchdog.problem is None and fresh and pose is not None and latched is not None:
             delta = hand_delta(latched, pose, self.mapper.axes)
-            target = self.mapper.target(self.state.mode, delta, self._latched_body)
+            target = mapper.target(self.state.mode, delta, self._latched_body)
         else:  # a short dropout: slow to a standstill and hold the pose until it ends or times out
             target = self.commanded.held()
-        self.commanded = self.mapper.slew(self.commanded, target, dt)
+        self.commanded = mapper.slew(self.commanded, target, dt)
         return Drive(self.commanded, pose.header.origin_stamp_ns if pose is not None else 0)

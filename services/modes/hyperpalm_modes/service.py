@@ -131,7 +131,7 @@ class ModesService(Service):
         ):
             out = clutch.hold()
         self._publish(out, now_ns)
-        blocked = clutch.interlock.blocked(now_ns)
+        blocked = clutch.interlock.blocked(now_ns) or clutch.refused
         if now_ns >= self._next_state_ns or blocked != self._blocked or clutch.changed:
             self._blocked = blocked
             self._publish_state(now_ns)
@@ -167,6 +167,7 @@ class ModesService(Service):
             reason=c.reason[:200],
             transitions=c.transitions,
             blocked=self._blocked[:200],
+            no_depth=c.no_depth,
         )
 
     def _publish_state(self, now_ns: int) -> None:

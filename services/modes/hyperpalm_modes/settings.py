@@ -90,6 +90,24 @@ class ModesSettings(HyperpalmSettings):
     turn_max: float = Field(default=1.0, ge=0.0, le=2.0)
     turn_slew: float = Field(default=3.0, gt=0.0, description="rad/s²")
 
+    # --- no depth (a webcam): poses from landmarks alone drive with these changes -----------
+    no_depth: bool = Field(
+        default=True, description="drive on poses without depth, with the no-depth gains below"
+    )
+    nodepth_depth_gain: float = Field(
+        default=0.4, ge=0.0, le=1.0, description="gain factor on the axis along the camera's"
+    )
+    nodepth_depth_dead: float = Field(
+        default=1.7, ge=1.0, description="dead-zone factor on the axis along the camera's"
+    )
+    nodepth_depth_max: float = Field(
+        default=0.5, ge=0.0, le=1.0, description="limit factor on the axis along the camera's"
+    )
+    nodepth_angular_gain: float = Field(default=0.8, ge=0.0, le=1.0)
+    nodepth_angular_dead_rad: float = Field(
+        default=0.05, ge=0.0, description="added to the rotation dead zones"
+    )
+
     @field_validator("robot_x_axis", "robot_y_axis", "robot_z_axis")
     @classmethod
     def _signed_axis(cls, v: str) -> str:

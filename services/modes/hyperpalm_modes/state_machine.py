@@ -79,9 +79,12 @@ class Transition:
         return self.before != self.after
 
 
-def step(state: State, trigger: Trigger, can_engage: bool = True, why: str = "") -> Transition:
-    """The transition table. ``can_engage``: the Open frame has a fresh, good pose to latch;
-    ``why``: the interlock's reason when it refuses an Open or stops driving."""
+def step(
+    state: State, trigger: Trigger, can_engage: bool = True, why: str = "", pose_why: str = ""
+) -> Transition:
+    """The transition table. ``can_engage``: the Open frame has a fresh, good pose to latch
+    (``pose_why``: why not); ``why``: the interlock's reason when it refuses an Open or stops
+    driving."""
 
     def to(after: State, action: Action, reason: str) -> Transition:
         return Transition(state, after, trigger, action, reason)
@@ -100,7 +103,8 @@ def step(state: State, trigger: Trigger, can_engage: bool = True, why: str = "")
         if phase is ModePhase.ACTIVE:
             return to(state, Action.NONE, "driving")
         if not can_engage:
-            return to(state, Action.NONE, "Open ignored: no usable hand pose to latch")
+            detail = f" ({pose_why})" if pose_why else ""
+            return to(state, Action.NONE, f"Open ignored: no usable hand pose to latch{detail}")
         if why:
             return to(state, Action.NONE, f"Open ignored: {why}")
         return to(active(state.mode), Action.ENGAGE, f"Open: {state.mode} engaged")

@@ -55,6 +55,8 @@ def pose_msg(
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
     quality: float = 0.9,
     valid: bool = True,
+    has_depth: bool = True,
+    track: int = 0,
 ) -> HandPose:
     return HandPose(
         header=Header(source="pose", seq=seq, stamp_ns=stamp, origin_stamp_ns=origin),
@@ -63,6 +65,8 @@ def pose_msg(
         position_m=pos,
         quaternion_wxyz=quat,
         quality=quality,
+        has_depth=has_depth,
+        track=track,
     )
 
 
@@ -118,6 +122,8 @@ class Rig:
         pose: bool = True,
         age_ns: int = 0,
         origin_age_ns: int = 10_000_000,
+        has_depth: bool = True,
+        track: int = 0,
     ) -> int:
         """Publish one frame's gesture (and pose); returns its origin stamp."""
         self.seq += 1
@@ -125,7 +131,9 @@ class Rig:
         origin = stamp - origin_age_ns
         self.bus.publish(keys.GESTURE, gesture_msg(self.seq, label, stamp, origin, hand))
         if pose:
-            msg = pose_msg(self.seq, stamp, origin, pos, quat, quality, valid=hand)
+            msg = pose_msg(
+                self.seq, stamp, origin, pos, quat, quality, hand, has_depth, track
+            )
             self.bus.publish(keys.HAND_POSE, msg)
         return origin
 
