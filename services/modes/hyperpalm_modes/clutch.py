@@ -109,10 +109,9 @@ class Clutch:
         g = frame.gesture
         why = frame_problem(frame, now_ns, self.s)
         active = self.state.phase is ModePhase.ACTIVE
-        latched = self._latched_hand
-        if active and why is None and latched is not None and frame.pose is not None:
-            if continues(latched, frame.pose):
-                why = Trigger.LOW_QUALITY  # not the hand's motion: hold, then stop
+        latched, p = self._latched_hand, frame.pose
+        if active and why is None and latched and p and continues(latched, p):
+            why = Trigger.LOW_QUALITY  # not the hand's motion: hold, then stop
         if why is Trigger.STALE:
             # Old input never drives, arms or engages; an old Close may still stop.
             if active:

@@ -131,9 +131,7 @@ class Rig:
         origin = stamp - origin_age_ns
         self.bus.publish(keys.GESTURE, gesture_msg(self.seq, label, stamp, origin, hand))
         if pose:
-            msg = pose_msg(
-                self.seq, stamp, origin, pos, quat, quality, hand, has_depth, track
-            )
+            msg = pose_msg(self.seq, stamp, origin, pos, quat, quality, hand, has_depth, track)
             self.bus.publish(keys.HAND_POSE, msg)
         return origin
 

@@ -12,7 +12,7 @@ from hyperpalm_schemas import ModePhase
 
 def push(rig: Rig, dz: float, frames: int = 60, **kw: object) -> float:
     """Hold Open with the hand ``dz`` towards the camera; the last command's vx."""
-    rig.hold(L.OPEN, frames, pos=(0.0, 0.0, 0.5 - dz), **kw)  # type: ignore[arg-type]
+    rig.hold(L.OPEN, frames, pos=(0.0, 0.0, 0.5 - dz), **kw)
     return rig.take()[-1].vx_mps
 
 
@@ -59,7 +59,7 @@ def test_a_pose_that_is_not_the_latched_track_never_drives(change: dict[str, obj
     rig.engage()
     driving = push(rig, 0.1)
     assert driving > 0.15  # forward
-    rig.hold(L.OPEN, 40, pos=(0.0, 0.0, 0.3), quality=0.9, **change)  # type: ignore[arg-type]
+    rig.hold(L.OPEN, 40, pos=(0.0, 0.0, 0.3), quality=0.9, **change)
     cmds = rig.take()
     # Slows down and stops: the restarted pose's 20 cm is never taken as the hand's motion.
     assert all(c.vx_mps <= driving + 1e-9 for c in cmds)

@@ -49,6 +49,8 @@ def main() -> None:
     with vision.HandLandmarker.create_from_options(options) as landmarker:
         for path in photos:
             bgr = cv2.imread(str(path))
+            if bgr is None:
+                continue
             bgr = cv2.copyMakeBorder(bgr, 50, 50, 50, 50, cv2.BORDER_REPLICATE)
             rgb = np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
             res = landmarker.detect(mp.Image(image_format=mp.ImageFormat.SRGB, data=rgb))

@@ -144,8 +144,8 @@ class RobustEstimator(PoseEstimator):
         world_deg = world_normal_deg(n, world_m)
         gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
         geometry_ok = world_deg <= o.max_world_deg and gap_mm <= o.max_gap_mm
-        continuous, restarted = self.gate.check(t_s, position, rotation) if geometry_ok else (
-            False, False
+        continuous, restarted = (
+            self.gate.check(t_s, position, rotation) if geometry_ok else (False, False)
         )
         if restarted:
             self._restart()
@@ -264,9 +264,7 @@ class RobustEstimator(PoseEstimator):
             c, n, rms = fit_plane_tls(pts, w)
         return c, n, rms, valid_frac, z_ref
 
-    def _rigid_fit(
-        self, pts: F64, n: F64, world_m: F64 | None
-    ) -> tuple[F64, F64, np.ndarray, F64]:
+    def _rigid_fit(self, pts: F64, n: F64, world_m: F64 | None) -> tuple[F64, F64, np.ndarray, F64]:
         """Rotation (z = n), palm centre, inlier mask and the points in hand coordinates, by
         2-D Procrustes in the plane against the track's palm."""
         o = self.o
@@ -307,7 +305,10 @@ class RobustEstimator(PoseEstimator):
     def _learn(self, local: F64, keep: np.ndarray) -> None:
         """Learn this hand's palm over the track's first trusted frames: a running mean of the
         inliers in hand coordinates."""
-        if self.reference is None or self.ref_count >= self.o.reference_frames + self.o.world_weight:
+        if (
+            self.reference is None
+            or self.ref_count >= self.o.reference_frames + self.o.world_weight
+        ):
             return
         self.ref_count += 1
         upd = self.reference + (local - self.reference) / self.ref_count

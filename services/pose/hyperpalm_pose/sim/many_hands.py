@@ -160,7 +160,10 @@ class Run:
         """The largest position (mm) and rotation (deg) error of a frame that could drive."""
         pos, ang = self.errors()
         ok = np.array(self.quality) >= min_quality
-        return (float(pos[ok].max()) if ok.any() else 0.0, float(ang[ok].max()) if ok.any() else 0.0)
+        return (
+            float(pos[ok].max()) if ok.any() else 0.0,
+            float(ang[ok].max()) if ok.any() else 0.0,
+        )
 
 
 Makers = dict[str, tuple[Callable[[], PoseEstimator], str, bool]]

@@ -198,7 +198,7 @@ class LandmarkNoise:
             out[i] += rng.uniform(*s.outlier_px) * np.array([np.cos(ang), np.sin(ang)])
         if s.landmark_outlier_rate > 0:
             jump = rng.random(21) < s.landmark_outlier_rate
-            ang = rng.uniform(0, 2 * np.pi, 21)
-            size = rng.uniform(*s.outlier_px, 21)
-            out[jump] += (size[:, None] * np.column_stack([np.cos(ang), np.sin(ang)]))[jump]
+            angles = rng.uniform(0, 2 * np.pi, 21)
+            sizes = rng.uniform(*s.outlier_px, 21)
+            out[jump] += (sizes[:, None] * np.column_stack([np.cos(angles), np.sin(angles)]))[jump]
         return out
