@@ -31,6 +31,13 @@ def world_normal_deg(normal: F64, world_m: F64 | None) -> float:
     return float(np.degrees(np.arccos(np.clip(np.dot(normal, own), -1.0, 1.0))))
 
 
+def world_rotation_deg(rotation: F64, world_m: F64 | None) -> float:
+    """Angle between a hand rotation and the world landmarks' own palm frame; 0 without them."""
+    if world_m is None or not np.isfinite(world_m).all():
+        return 0.0
+    return geodesic_deg(rotation, palm_frame(np.asarray(world_m, dtype=np.float64))[1])
+
+
 @dataclass(frozen=True)
 class MotionLimits:
     """What a hand can do between two frames: beyond this the pose is wrong, not the hand."""

@@ -68,8 +68,9 @@ def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
 
 def palm_samples(
     depth: np.ndarray, uv: F64, k: Intrinsics, shrink: float, finger_m: float = 0.0
-) -> tuple[F64, float]:
-    """3-D points of valid depth inside the shrunken palm polygon; (points, valid fraction).
+) -> tuple[F64, float, float]:
+    """3-D points of valid depth inside the shrunken palm polygon; (points, valid fraction,
+    fraction of the polygon no finger covers).
 
     The polygon is split into a fan of triangles around its centroid, each sampled on a fixed
     barycentric grid: no per-pixel inside test, a constant number of samples at any distance.
@@ -87,19 +88,21 @@ def palm_samples(
     vi = np.rint(px[:, 1]).astype(np.int64)
     inside = (ui >= 0) & (ui < depth.shape[1]) & (vi >= 0) & (vi < depth.shape[0])
     if not inside.any():
-        return np.zeros((0, 3)), 0.0
+        return np.zeros((0, 3)), 0.0, 0.0
     ui, vi = ui[inside], vi[inside]
     z = depth[vi, ui].astype(np.float64)
     ok = z > 0
     considered = len(px)
+    visible = 1.0
     if finger_m > 0 and ok.any():
         radius = finger_m * k.fx / float(np.median(z[ok]))
         free = far_from_fingers(np.column_stack([ui, vi]).astype(np.float64), uv, radius)
+        visible = float(free.sum() / len(px))
         if free.sum() >= 24:  # else the palm is all but hidden: keep what there is
             ok &= free
             considered -= int((~free).sum())
     pts = k.deproject(ui[ok].astype(np.float64), vi[ok].astype(np.float64), z[ok])
-    return pts, float(ok.sum() / max(considered, 1))
+    return pts, float(ok.sum() / max(considered, 1)), visible
 
 
 def knuckle_gap(

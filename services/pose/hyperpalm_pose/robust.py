@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from itertools import combinations
 from typing import Any
 
 import numpy as np
 
-from hyperpalm_pose.consistency import UNTRUSTED_QUALITY, MotionGate, world_normal_deg
+from hyperpalm_pose.consistency import (
+    UNTRUSTED_QUALITY,
+    MotionGate,
+    world_normal_deg,
+    world_rotation_deg,
+)
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.filters import PoseFilter
 from hyperpalm_pose.geometry import (
@@ -67,7 +73,11 @@ class RobustOptions:
     """Enrolled hand size (wrist to middle knuckle) for the no-depth path; 0: MediaPipe's."""
     nodepth_cutoff_hz: float = 1.5
     nodepth_beta: float = 20.0
+    max_world_turn_deg: float = 20.0
+    """The whole rotation may differ this much from the world landmarks' palm frame."""
     max_gap_mm: float = 12.0
+    min_visible: float = 0.25
+    """At least this share of the palm outline free of fingers in the image."""
     """Median distance of the palm landmarks' own depth from the skin plane, at most."""
 
 
@@ -84,6 +94,7 @@ class RobustEstimator(PoseEstimator):
         self.reset()
 
     def reset(self) -> None:
+        self._visible = 1.0
         self._trusted: tuple[F64, F64] | None = None
         self.reference: F64 | None = None
         self.ref_count = 0
@@ -143,7 +154,15 @@ class RobustEstimator(PoseEstimator):
         # depth at the palm landmarks themselves against the fitted skin plane.
         world_deg = world_normal_deg(n, world_m)
         gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
-        geometry_ok = world_deg <= o.max_world_deg and gap_mm <= o.max_gap_mm
+        turn_deg = world_rotation_deg(rotation, world_m)
+        # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
+        geometry_ok = (
+            world_deg <= o.max_world_deg
+            and turn_deg <= o.max_world_turn_deg
+            and gap_mm <= o.max_gap_mm
+            and inliers >= 4
+            and self._visible >= o.min_visible
+        )
         continuous, restarted = (
             self.gate.check(t_s, position, rotation) if geometry_ok else (False, False)
         )
@@ -168,7 +187,9 @@ class RobustEstimator(PoseEstimator):
             "palm_valid": valid_frac,
             "inliers": float(inliers),
             "world_deg": world_deg,
+            "world_turn_deg": turn_deg,
             "knuckle_gap_mm": gap_mm,
+            "palm_visible": self._visible,
             "continuous": float(continuous),
         }
         note = ""
@@ -234,12 +255,12 @@ class RobustEstimator(PoseEstimator):
     ) -> tuple[F64, F64, float, float, float] | None:
         o = self.o
         if o.palm_cloud:
-            pts, valid_frac = palm_samples(depth, uv, k, o.shrink, o.finger_m)
+            pts, valid_frac, self._visible = palm_samples(depth, uv, k, o.shrink, o.finger_m)
         else:
             uu, vv, zz = sample_windows(depth, uv, 7)
             ok = zz > 0
             pts = k.deproject(uu[ok].astype(np.float64), vv[ok].astype(np.float64), zz[ok])
-            valid_frac = float(ok.mean())
+            valid_frac, self._visible = float(ok.mean()), 1.0
         if len(pts) < 12:
             return None
         z_ref = float(np.median(pts[:, 2]))
@@ -286,15 +307,9 @@ class RobustEstimator(PoseEstimator):
         e2 = cross3(n, e1)
         q = np.column_stack([pts @ e1, pts @ e2])
         keep = np.ones(5, dtype=bool)
+        if o.reject_outliers:
+            keep = consensus(self.reference, q, o.outlier_m)
         ang, t = procrustes_2d(self.reference, q, keep)
-        # Up to two palm landmarks may be off (MediaPipe's jumps); three still fix the palm.
-        while o.reject_outliers and keep.sum() > 3:
-            res = np.where(keep, np.linalg.norm(apply_2d(self.reference, ang, t) - q, axis=1), 0)
-            worst = int(np.argmax(res))
-            if res[worst] <= o.outlier_m:
-                break
-            keep[worst] = False
-            ang, t = procrustes_2d(self.reference, q, keep)
         x = np.cos(ang) * e1 + np.sin(ang) * e2
         y = cross3(n, x)
         rotation = np.column_stack([x, y, n])
@@ -329,6 +344,27 @@ def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
     return ref @ planar_rotation(ang).T + t
+
+
+SUBSETS = [np.array([i not in drop for i in range(5)]) for drop in combinations(range(5), 2)]
+"""Every three of the five palm landmarks: a jump of up to two cannot steer all of them."""
+
+
+def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
+    """The palm landmarks that agree with the fit most of them support (at least three).
+
+    Each three-landmark fit votes with the landmarks within ``tol_m`` of it; the largest set
+    (then the smallest residual) wins. A greedy worst-first rejection let one large jump pull
+    the fit onto it and drop a good landmark instead."""
+    best, best_key = np.ones(5, dtype=bool), (-1, 0.0)
+    for subset in SUBSETS:
+        ang, t = procrustes_2d(ref, q, subset)
+        res = np.linalg.norm(apply_2d(ref, ang, t) - q, axis=1)
+        agree = res <= tol_m
+        key = (int(agree.sum()), -float(res[agree].sum()))
+        if key > best_key:
+            best, best_key = agree, key
+    return best if best.sum() >= 3 else np.ones(5, dtype=bool)
 
 
 @register("robust")
