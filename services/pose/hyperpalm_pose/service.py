@@ -34,7 +34,9 @@ class PoseService(Service):
     def __init__(self, bus: Bus, settings: PoseSettings | None = None) -> None:
         super().__init__(bus)
         self.settings = settings or PoseSettings()
-        self.estimator: PoseEstimator = create_estimator(self.settings.method)
+        self.estimator: PoseEstimator = create_estimator(
+            self.settings.method, palm_length_m=self.settings.palm_length_m
+        )
         self.landmarks = bus.events(keys.LANDMARKS, maxlen=32)
         self.depth_in = bus.events(keys.DEPTH, maxlen=32)
         self.info_in = bus.latest(keys.CAMERA_INFO, wake=False)

@@ -19,3 +19,10 @@ class PoseSettings(HyperpalmSettings):
     method: Literal["robust", "paper"] = "robust"
     depth_buffer: int = Field(default=8, ge=1, le=64, description="recent depth frames kept by seq")
     lost_after_s: float = Field(default=0.5, gt=0.0, description="reset the track after this gap")
+    palm_length_m: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=0.2,
+        description="the operator's wrist to middle knuckle, for the no-depth path (0: "
+        "MediaPipe's own metric estimate)",
+    )
