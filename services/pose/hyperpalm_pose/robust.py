@@ -65,7 +65,7 @@ class RobustOptions:
     """Palm depth samples this close to a finger in the image are left out (0: keep all)."""
     reference_frames: int = 30
     fps: float = 30.0
-    max_world_deg: float = 20.0
+    max_world_deg: float = 35.0
     """The plane's normal may differ this much from the world landmarks' palm normal."""
     world_weight: int = 5
     """The world landmarks' palm counts as this many frames when the track's palm is learned."""
@@ -73,7 +73,7 @@ class RobustOptions:
     """Enrolled hand size (wrist to middle knuckle) for the no-depth path; 0: MediaPipe's."""
     nodepth_cutoff_hz: float = 1.5
     nodepth_beta: float = 20.0
-    max_world_turn_deg: float = 20.0
+    max_world_turn_deg: float = 35.0
     """The whole rotation may differ this much from the world landmarks' palm frame."""
     max_gap_mm: float = 12.0
     min_visible: float = 0.25

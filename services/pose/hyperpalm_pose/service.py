@@ -135,7 +135,10 @@ class PoseService(Service):
         if self.info is None:
             return HealthStatus.DEGRADED, "no camera info yet: cannot place the hand"
         if not self.info.has_depth:
-            return HealthStatus.DEGRADED, "no depth stream: low-quality poses from landmarks only"
+            return HealthStatus.DEGRADED, (
+                "no depth stream: poses from landmarks and hand size (modes drives them in its "
+                "no-depth mode)"
+            )
         return HealthStatus.OK, ""
 
 
