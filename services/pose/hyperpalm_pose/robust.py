@@ -346,25 +346,30 @@ def apply_2d(ref: F64, ang: float, t: F64) -> F64:
     return ref @ planar_rotation(ang).T + t
 
 
-SUBSETS = [np.array([i not in drop for i in range(5)]) for drop in combinations(range(5), 2)]
-"""Every three of the five palm landmarks: a jump of up to two cannot steer all of them."""
+SUBSETS = np.array([[i not in drop for i in range(5)] for drop in combinations(range(5), 2)])
+"""Every three of the five palm landmarks (10 × 5 masks): a jump of up to two cannot steer all."""
 
 
 def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
     """The palm landmarks that agree with the fit most of them support (at least three).
 
-    Each three-landmark fit votes with the landmarks within ``tol_m`` of it; the largest set
-    (then the smallest residual) wins. A greedy worst-first rejection let one large jump pull
-    the fit onto it and drop a good landmark instead."""
-    best, best_key = np.ones(5, dtype=bool), (-1, 0.0)
-    for subset in SUBSETS:
-        ang, t = procrustes_2d(ref, q, subset)
-        res = np.linalg.norm(apply_2d(ref, ang, t) - q, axis=1)
-        agree = res <= tol_m
-        key = (int(agree.sum()), -float(res[agree].sum()))
-        if key > best_key:
-            best, best_key = agree, key
-    return best if best.sum() >= 3 else np.ones(5, dtype=bool)
+    Each three-landmark fit (all ten at once) votes with the landmarks within ``tol_m`` of it;
+    the largest set, then the smallest residual, wins. A greedy worst-first rejection let one
+    large jump pull the fit onto it and drop a good landmark instead."""
+    m = SUBSETS.astype(np.float64)
+    ca, cb = (m @ ref) / 3.0, (m @ q) / 3.0
+    a0 = ref[None] - ca[:, None]
+    b0 = q[None] - cb[:, None]
+    s = np.sum(m * (a0[..., 0] * b0[..., 1] - a0[..., 1] * b0[..., 0]), axis=1)
+    c = np.sum(m * (a0[..., 0] * b0[..., 0] + a0[..., 1] * b0[..., 1]), axis=1)
+    ang = np.arctan2(s, c)[:, None]
+    fit_x = np.cos(ang) * a0[..., 0] - np.sin(ang) * a0[..., 1] + cb[:, None, 0]
+    fit_y = np.sin(ang) * a0[..., 0] + np.cos(ang) * a0[..., 1] + cb[:, None, 1]
+    res = np.hypot(fit_x - q[None, :, 0], fit_y - q[None, :, 1])
+    agree = res <= tol_m
+    best = int(np.lexsort((np.sum(res * agree, axis=1), -agree.sum(axis=1)))[0])
+    keep = agree[best]
+    return keep if keep.sum() >= 3 else np.ones(5, dtype=bool)
 
 
 @register("robust")
