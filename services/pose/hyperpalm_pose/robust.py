@@ -2,17 +2,33 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from itertools import combinations
 from typing import Any
 
 import numpy as np
 
+from hyperpalm_pose.consistency import (
+    UNTRUSTED_QUALITY,
+    MotionGate,
+    world_normal_deg,
+    world_rotation_deg,
+)
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.filters import PoseFilter
-from hyperpalm_pose.geometry import F64, PALM, cross3, fit_plane_tls, frame_from_axes, normalize
+from hyperpalm_pose.geometry import (
+    F64,
+    PALM,
+    cross3,
+    fit_plane_tls,
+    frame_from_axes,
+    normalize,
+    palm_frame,
+)
 from hyperpalm_pose.nodepth import estimate_without_depth
-from hyperpalm_pose.palm import palm_samples, patch_depth
+from hyperpalm_pose.palm import knuckle_gap, palm_samples, patch_depth
 from hyperpalm_pose.registry import register
+from hyperpalm_pose.shapefit import fit_shape
 from hyperpalm_pose.windows import sample_windows
 from hyperpalm_schemas.camera_model import Intrinsics
 from hyperpalm_schemas.rotations import planar_rotation
@@ -45,8 +61,24 @@ class RobustOptions:
     shrink: float = 0.8
     palm_half_thickness_m: float = 0.0125
     outlier_m: float = 0.007
+    finger_m: float = 0.012
+    """Palm depth samples this close to a finger in the image are left out (0: keep all)."""
     reference_frames: int = 30
     fps: float = 30.0
+    max_world_deg: float = 35.0
+    """The plane's normal may differ this much from the world landmarks' palm normal."""
+    world_weight: int = 5
+    """The world landmarks' palm counts as this many frames when the track's palm is learned."""
+    palm_length_m: float = 0.0
+    """Enrolled hand size (wrist to middle knuckle) for the no-depth path; 0: MediaPipe's."""
+    nodepth_cutoff_hz: float = 1.5
+    nodepth_beta: float = 20.0
+    max_world_turn_deg: float = 35.0
+    """The whole rotation may differ this much from the world landmarks' palm frame."""
+    max_gap_mm: float = 12.0
+    min_visible: float = 0.25
+    """At least this share of the palm outline free of fingers in the image."""
+    """Median distance of the palm landmarks' own depth from the skin plane, at most."""
 
 
 class RobustEstimator(PoseEstimator):
@@ -55,14 +87,26 @@ class RobustEstimator(PoseEstimator):
     method = "robust"
 
     def __init__(self, options: RobustOptions | None = None) -> None:
-        self.o = options or RobustOptions()
+        self.o = o = options or RobustOptions()
         self.filter = PoseFilter(self.o.min_cutoff_hz, self.o.beta_pos, self.o.beta_rot)
+        self.nodepth_filter = PoseFilter(o.nodepth_cutoff_hz, o.nodepth_beta, o.beta_rot)
+        self.gate = MotionGate()
         self.reset()
 
     def reset(self) -> None:
+        self._visible = 1.0
+        self._trusted: tuple[F64, F64] | None = None
         self.reference: F64 | None = None
         self.ref_count = 0
         self.frames = 0
+        self.filter.reset()
+        self.nodepth_filter.reset()
+        self.gate.reset()
+
+    def _restart(self) -> None:
+        """The track's continuity restarted: learn the palm again, forget the filter."""
+        self.reference = None
+        self.ref_count = 0
         self.filter.reset()
 
     def estimate(
@@ -77,11 +121,11 @@ class RobustEstimator(PoseEstimator):
         uv = np.asarray(landmarks_px, dtype=np.float64)[:, :2]
         t_s = self.frames / o.fps if stamp_s is None else stamp_s
         self.frames += 1
-        if depth_m is None or not np.isfinite(uv).all():
-            return estimate_without_depth(uv, k, world_m, self.method)
-        plane = self._plane(depth_m, uv, k)
-        if plane is None:
-            return estimate_without_depth(uv, k, world_m, self.method)
+        plane = None
+        if depth_m is not None and np.isfinite(uv).all():
+            plane = self._plane(depth_m, uv, k)
+        if depth_m is None or plane is None:
+            return self.without_depth(uv, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
         palm_uv = uv[list(PALM)]
         rays = k.rays(palm_uv)
@@ -98,18 +142,112 @@ class RobustEstimator(PoseEstimator):
             z = patch_depth(depth_m, palm_uv, 2, z_ref, o.band_m)
             pts = k.deproject(palm_uv[:, 0], palm_uv[:, 1], z + o.palm_half_thickness_m)
             pts = np.where((z > 0)[:, None], pts, on_plane)
+        local: F64 | None = None
+        keep = np.ones(5, dtype=bool)
         if o.procrustes:
-            rotation, position, inliers = self._rigid_fit(pts, n)
+            rotation, position, keep, local = self._rigid_fit(pts, n, world_m)
         else:
             rotation = frame_from_axes(pts[_M] - pts[_W], n)
-            position, inliers = pts.mean(axis=0), 5
-        if o.one_euro:
-            filtered, rotation = self.filter(position, rotation, t_s)
-            position = filtered if o.filter_position else position
+            position = pts.mean(axis=0)
+        inliers = int(keep.sum())
+        # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
+        # depth at the palm landmarks themselves against the fitted skin plane.
+        world_deg = world_normal_deg(n, world_m)
+        gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
+        turn_deg = world_rotation_deg(rotation, world_m)
+        # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
+        geometry_ok = (
+            world_deg <= o.max_world_deg
+            and turn_deg <= o.max_world_turn_deg
+            and gap_mm <= o.max_gap_mm
+            and inliers >= 4
+            and self._visible >= o.min_visible
+        )
+        continuous, restarted = (
+            self.gate.check(t_s, position, rotation) if geometry_ok else (False, False)
+        )
+        if restarted:
+            self._restart()
+        trusted = geometry_ok and continuous
+        if trusted:
+            if local is not None:
+                self._learn(local, keep)
+            if o.one_euro:
+                filtered, rotation = self.filter(position, rotation, t_s)
+                position = filtered if o.filter_position else position
+            self._trusted = (position, rotation)
+        else:
+            position, rotation = self._fallback(uv, world_m, depth_m, k, z_ref, position, rotation)
         quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
-        details = {"plane_rms_mm": 1000 * rms, "palm_valid": valid_frac, "inliers": float(inliers)}
+        quality = float(np.clip(quality, 0.35, 1.0))
+        if not trusted:
+            quality = min(quality, UNTRUSTED_QUALITY)
+        details = {
+            "plane_rms_mm": 1000 * rms,
+            "palm_valid": valid_frac,
+            "inliers": float(inliers),
+            "world_deg": world_deg,
+            "world_turn_deg": turn_deg,
+            "knuckle_gap_mm": gap_mm,
+            "palm_visible": self._visible,
+            "continuous": float(continuous),
+        }
+        note = ""
+        if not geometry_ok:
+            note = "palm hidden or off the landmarks' geometry"
+        elif not continuous:
+            note = "jump: not a motion a hand can make in one frame"
         return PoseResult(
-            position, rotation, float(np.clip(quality, 0.35, 1.0)), True, self.method, details
+            position, rotation, quality, True, self.method, details, self.gate.track, note
+        )
+
+    def _fallback(
+        self,
+        uv: F64,
+        world_m: F64 | None,
+        depth: np.ndarray,
+        k: Intrinsics,
+        z_ref: float,
+        position: F64,
+        rotation: F64,
+    ) -> tuple[F64, F64]:
+        """The best guess for a frame the checks did not trust (it will not drive): the world
+        landmarks fitted to the landmarks' depth, else the last trusted pose, else the raw one."""
+        if world_m is not None and np.isfinite(world_m).all():
+            fit = fit_shape(uv, world_m, depth, k, z_ref, self.o.band_m)
+            if fit is not None:
+                return fit[0], fit[1]
+        if self._trusted is not None:
+            return self._trusted
+        return position, rotation
+
+    def without_depth(
+        self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
+    ) -> PoseResult | None:
+        """The no-depth path, through the same continuity gate as depth frames; its position
+        is filtered too (depth from hand size jitters with every landmark)."""
+        res = estimate_without_depth(uv, k, world_m, self.method, self.o.palm_length_m)
+        if res is None:
+            return None
+        continuous, restarted = self.gate.check(t_s, res.position_m, res.rotation)
+        if restarted:
+            self.nodepth_filter.reset()
+        position, rotation = res.position_m, res.rotation
+        note = res.note
+        if continuous:
+            position, rotation = self.nodepth_filter(position, rotation, t_s)
+        else:
+            note = "jump: not a motion a hand can make in one frame"
+        details = {**res.details, "continuous": float(continuous)}
+        quality = res.quality if continuous else min(res.quality, UNTRUSTED_QUALITY)
+        return replace(
+            res,
+            position_m=position,
+            rotation=rotation,
+            quality=quality,
+            details=details,
+            track=self.gate.track,
+            note=note,
         )
 
     def _plane(
@@ -117,12 +255,12 @@ class RobustEstimator(PoseEstimator):
     ) -> tuple[F64, F64, float, float, float] | None:
         o = self.o
         if o.palm_cloud:
-            pts, valid_frac = palm_samples(depth, uv, k, o.shrink)
+            pts, valid_frac, self._visible = palm_samples(depth, uv, k, o.shrink, o.finger_m)
         else:
             uu, vv, zz = sample_windows(depth, uv, 7)
             ok = zz > 0
             pts = k.deproject(uu[ok].astype(np.float64), vv[ok].astype(np.float64), zz[ok])
-            valid_frac = float(ok.mean())
+            valid_frac, self._visible = float(ok.mean()), 1.0
         if len(pts) < 12:
             return None
         z_ref = float(np.median(pts[:, 2]))
@@ -147,37 +285,50 @@ class RobustEstimator(PoseEstimator):
             c, n, rms = fit_plane_tls(pts, w)
         return c, n, rms, valid_frac, z_ref
 
-    def _rigid_fit(self, pts: F64, n: F64) -> tuple[F64, F64, int]:
-        """Rotation (z = n), palm centre and inlier count, by 2-D Procrustes in the plane."""
+    def _rigid_fit(self, pts: F64, n: F64, world_m: F64 | None) -> tuple[F64, F64, np.ndarray, F64]:
+        """Rotation (z = n), palm centre, inlier mask and the points in hand coordinates, by
+        2-D Procrustes in the plane against the track's palm."""
         o = self.o
         if self.reference is None:
             base = frame_from_axes(pts[_M] - pts[_W], n)
-            self.reference = ((pts - pts.mean(axis=0)) @ base)[:, :2]
+            seen = ((pts - pts.mean(axis=0)) @ base)[:, :2]
+            self.reference = seen
+            if world_m is not None and np.isfinite(world_m).all():
+                # The world landmarks' palm has no 2-D outliers: a steadier start than one
+                # frame's pixels, at the size this frame shows.
+                centre, axes = palm_frame(np.asarray(world_m, dtype=np.float64))
+                own = ((np.asarray(world_m)[list(PALM)] - centre) @ axes)[:, :2]
+                size = np.sum(np.linalg.norm(seen, axis=1)) / np.sum(np.linalg.norm(own, axis=1))
+                self.reference = own * size
+                self.ref_count = o.world_weight
         e1 = normalize(cross3(np.array([0.0, 1.0, 0.0]), n))
         if np.linalg.norm(e1) < 0.5:
             e1 = normalize(cross3(np.array([1.0, 0.0, 0.0]), n))
         e2 = cross3(n, e1)
         q = np.column_stack([pts @ e1, pts @ e2])
         keep = np.ones(5, dtype=bool)
-        ang, t = procrustes_2d(self.reference, q, keep)
         if o.reject_outliers:
-            res = np.linalg.norm(apply_2d(self.reference, ang, t) - q, axis=1)
-            worst = int(np.argmax(res))
-            if res[worst] > o.outlier_m:
-                keep[worst] = False
-                ang, t = procrustes_2d(self.reference, q, keep)
+            keep = consensus(self.reference, q, o.outlier_m)
+        ang, t = procrustes_2d(self.reference, q, keep)
         x = np.cos(ang) * e1 + np.sin(ang) * e2
         y = cross3(n, x)
         rotation = np.column_stack([x, y, n])
         surface = t[0] * e1 + t[1] * e2 + np.dot(pts.mean(axis=0), n) * n
-        if self.ref_count < o.reference_frames:
-            # Learn this hand's palm: running mean of the inliers in hand coordinates.
-            local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
-            self.ref_count += 1
-            upd = self.reference + (local - self.reference) / self.ref_count
-            self.reference = np.where(keep[:, None], upd, self.reference)
-            self.reference = self.reference - self.reference.mean(axis=0)
-        return rotation, surface, int(keep.sum())
+        local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
+        return rotation, surface, keep, local
+
+    def _learn(self, local: F64, keep: np.ndarray) -> None:
+        """Learn this hand's palm over the track's first trusted frames: a running mean of the
+        inliers in hand coordinates."""
+        if (
+            self.reference is None
+            or self.ref_count >= self.o.reference_frames + self.o.world_weight
+        ):
+            return
+        self.ref_count += 1
+        upd = self.reference + (local - self.reference) / self.ref_count
+        self.reference = np.where(keep[:, None], upd, self.reference)
+        self.reference = self.reference - self.reference.mean(axis=0)
 
 
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
@@ -193,6 +344,32 @@ def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
     return ref @ planar_rotation(ang).T + t
+
+
+SUBSETS = np.array([[i not in drop for i in range(5)] for drop in combinations(range(5), 2)])
+"""Every three of the five palm landmarks (10 × 5 masks): a jump of up to two cannot steer all."""
+
+
+def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
+    """The palm landmarks that agree with the fit most of them support (at least three).
+
+    Each three-landmark fit (all ten at once) votes with the landmarks within ``tol_m`` of it;
+    the largest set, then the smallest residual, wins. A greedy worst-first rejection let one
+    large jump pull the fit onto it and drop a good landmark instead."""
+    m = SUBSETS.astype(np.float64)
+    ca, cb = (m @ ref) / 3.0, (m @ q) / 3.0
+    a0 = ref[None] - ca[:, None]
+    b0 = q[None] - cb[:, None]
+    s = np.sum(m * (a0[..., 0] * b0[..., 1] - a0[..., 1] * b0[..., 0]), axis=1)
+    c = np.sum(m * (a0[..., 0] * b0[..., 0] + a0[..., 1] * b0[..., 1]), axis=1)
+    ang = np.arctan2(s, c)[:, None]
+    fit_x = np.cos(ang) * a0[..., 0] - np.sin(ang) * a0[..., 1] + cb[:, None, 0]
+    fit_y = np.sin(ang) * a0[..., 0] + np.cos(ang) * a0[..., 1] + cb[:, None, 1]
+    res = np.hypot(fit_x - q[None, :, 0], fit_y - q[None, :, 1])
+    agree = res <= tol_m
+    best = int(np.lexsort((np.sum(res * agree, axis=1), -agree.sum(axis=1)))[0])
+    keep = agree[best]
+    return keep if keep.sum() >= 3 else np.ones(5, dtype=bool)
 
 
 @register("robust")

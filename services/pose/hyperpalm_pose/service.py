@@ -36,7 +36,9 @@ class PoseService(Service):
     def __init__(self, bus: Bus, settings: PoseSettings | None = None) -> None:
         super().__init__(bus)
         self.settings = settings or PoseSettings()
-        self.estimator: PoseEstimator = create_estimator(self.settings.method)
+        self.estimator: PoseEstimator = create_estimator(
+            self.settings.method, palm_length_m=self.settings.palm_length_m
+        )
         self.landmarks = bus.events(keys.LANDMARKS, maxlen=32)
         self.depth_in = bus.events(keys.DEPTH, maxlen=32)
         self.info_in = bus.latest(keys.CAMERA_INFO, wake=False)
@@ -127,6 +129,8 @@ class PoseService(Service):
                     has_depth=result.has_depth,
                     method=method,
                     processing_ms=ms,
+                    track=result.track,
+                    note=result.note[:80],
                 )
             except ValueError as exc:  # NaN or out of range: say "no pose" rather than guess
                 log.debug("pose rejected on frame %d: %s", lm.frame_seq, exc)
@@ -140,7 +144,10 @@ class PoseService(Service):
         if self.info is None:
             return HealthStatus.DEGRADED, "no camera info yet: cannot place the hand"
         if not self.info.has_depth:
-            return HealthStatus.DEGRADED, "no depth stream: low-quality poses from landmarks only"
+            return HealthStatus.DEGRADED, (
+                "no depth stream: poses from landmarks and hand size (modes drives them in its "
+                "no-depth mode)"
+            )
         return HealthStatus.OK, ""
 
 
