@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 from hyperpalm_runtime.launcher import BY_NAME, PROFILES, SERVICES, Launcher, installed, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
@@ -237,7 +238,20 @@ def build_parser() -> argparse.ArgumentParser:
     from hyperpalm_runtime.bench import add_parser as add_bench_parser
 
     add_bench_parser(sub)
+    add_gesture_parsers(sub)
     return parser
+
+
+def add_gesture_parsers(sub: Any) -> None:
+    """``hyperpalm data`` and ``hyperpalm enrol`` live in the gesture package (operator side
+    only: the robot side installs no gesture package, and then has neither command)."""
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("hyperpalm_gesture") is None:
+        return
+    for module in ("hyperpalm_gesture.data_fetch", "hyperpalm_gesture.enrol"):
+        importlib.import_module(module).add_parsers(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,10 @@
-"""The gesture MLP, run with onnxruntime: 62 features -> label, confidence, probabilities."""
+"""The gesture MLP, run with onnxruntime: hand features -> label, confidence, probabilities.
+
+Two committed models: ``default`` (``gesture_mlp.onnx``, the variant that generalised best
+to sources it never saw) and ``paper`` (``gesture_mlp_paper.onnx``, the paper's 62-256-128
+network). Each model's ``.json`` names its feature set and class order. A user profile
+(``profile.py``) replaces the last layer with one fitted to that user's enrolment.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +16,18 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.features import NUM_FEATURES, features, is_degenerate
+from hyperpalm_gesture.features import FEATURE_SETS, is_degenerate
+from hyperpalm_gesture.profile import Profile, model_digest
 from hyperpalm_schemas.hand import GestureLabel
 
 MODEL_DIR = Path(__file__).resolve().parent / "models"
 DEFAULT_MODEL = MODEL_DIR / "gesture_mlp.onnx"
+MODELS = {"default": DEFAULT_MODEL, "paper": MODEL_DIR / "gesture_mlp_paper.onnx"}
 DEFAULT_THRESHOLD = 0.85
+
+
+class ProfileMismatchError(ValueError):
+    """The profile's head was fitted for another model."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +59,10 @@ class GestureClassifier:
         meta: dict[str, Any] = json.loads(meta_path.read_text())
         self.classes: tuple[GestureLabel, ...] = tuple(GestureLabel(c) for c in meta["classes"])
         self.metadata = meta
+        self.model_path = model_path
+        self.feature_set = str(meta.get("feature_set", "paper"))
+        self._features, self.num_features = FEATURE_SETS[self.feature_set]
+        self.profile: Profile | None = None
         self.threshold = float(threshold)
         options = ort.SessionOptions()
         options.intra_op_num_threads = threads
@@ -57,15 +73,44 @@ class GestureClassifier:
         self._input = self._session.get_inputs()[0].name
 
     @classmethod
-    def load(cls, threshold: float = DEFAULT_THRESHOLD) -> GestureClassifier:
-        """The committed default model."""
-        return cls(DEFAULT_MODEL, threshold)
+    def load(
+        cls, threshold: float = DEFAULT_THRESHOLD, variant: str = "default"
+    ) -> GestureClassifier:
+        """A committed model: ``default`` or ``paper``."""
+        return cls(MODELS[variant], threshold)
+
+    def features(self, points: npt.ArrayLike) -> npt.NDArray[np.float32]:
+        """(..., 21, 2+) points -> this model's features."""
+        return self._features(points)
+
+    def embedding(self, feats: npt.ArrayLike) -> npt.NDArray[np.float32]:
+        """(N, F) features -> (N, H) last hidden layer (what a profile's head reads)."""
+        x = np.ascontiguousarray(np.asarray(feats, dtype=np.float32).reshape(-1, self.num_features))
+        return np.asarray(self._session.run(["embedding"], {self._input: x})[0], dtype=np.float32)
 
     def probabilities(self, feats: npt.ArrayLike) -> npt.NDArray[np.float32]:
-        """(N, 62) features -> (N, classes) softmax probabilities."""
-        x = np.ascontiguousarray(np.asarray(feats, dtype=np.float32).reshape(-1, NUM_FEATURES))
-        out = self._session.run(None, {self._input: x})[0]
-        return np.asarray(out, dtype=np.float32)
+        """(N, F) features -> (N, classes) softmax probabilities (the profile's, if set)."""
+        x = np.ascontiguousarray(np.asarray(feats, dtype=np.float32).reshape(-1, self.num_features))
+        if self.profile is None or self.profile.weight is None or self.profile.bias is None:
+            out = self._session.run(["probabilities"], {self._input: x})[0]
+            return np.asarray(out, dtype=np.float32)
+        emb = self.embedding(x).astype(np.float64)
+        z = emb @ self.profile.weight.T.astype(np.float64) + self.profile.bias
+        e = np.exp(z - z.max(axis=1, keepdims=True))
+        return np.asarray(e / e.sum(axis=1, keepdims=True), dtype=np.float32)
+
+    def base_head(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The model's own last layer (W, b), as the export wrote it into the metadata."""
+        head = self.metadata["head"]
+        return np.asarray(head["weight"], dtype=np.float64), np.asarray(head["bias"], np.float64)
+
+    def use_profile(self, profile: Profile | None) -> None:
+        """Classify with ``profile``'s head (None: the base model again)."""
+        if profile is not None and profile.model_sha256 != model_digest(self.model_path):
+            raise ProfileMismatchError(
+                f"profile {profile.name!r} was fitted for another model; run hyperpalm enrol again"
+            )
+        self.profile = profile
 
     def labels(self, probs: npt.NDArray[np.float32]) -> list[GestureLabel]:
         """Thresholded labels for rows of probabilities (None below threshold or argmax None)."""
@@ -88,7 +133,7 @@ class GestureClassifier:
             raise ValueError(f"handedness must be 'Left', 'Right' or None, got {handedness!r}")
         if not np.isfinite(pts).all() or is_degenerate(pts):
             return Prediction(GestureLabel.NONE, 0.0, {c: 0.0 for c in self.classes})
-        probs = self.probabilities(features(pts)[None, :])
+        probs = self.probabilities(self.features(pts)[None, :])
         label = self.labels(probs)[0]
         row = probs[0]
         return Prediction(

@@ -68,3 +68,68 @@ def is_degenerate(points: npt.ArrayLike) -> bool:
     """True if the hand has no extent (all points on the wrist): no features can be made."""
     p = np.asarray(points, dtype=np.float64)[..., :2]
     return bool(np.linalg.norm(p - p[0], axis=-1).max() < 1e-6)
+
+
+# --- v2: the paper's 62 plus measures that survive foreshortening and other hands ----------
+
+NUM_FEATURES_V2 = 109
+FINGERS: tuple[tuple[int, int, int, int, int], ...] = (
+    (0, 1, 2, 3, 4),
+    (0, 5, 6, 7, 8),
+    (0, 9, 10, 11, 12),
+    (0, 13, 14, 15, 16),
+    (0, 17, 18, 19, 20),
+)
+TIP_PAIRS: tuple[tuple[int, int], ...] = (
+    (4, 8), (4, 12), (4, 16), (4, 20), (8, 12), (12, 16), (16, 20),
+)  # fmt: skip
+
+
+def joint_bends(q: Array) -> Array:
+    """(..., 21, 2) canonical points -> (..., 30): cos and sin of the 15 turns between bones.
+
+    A finger's bends are what a gesture is; the bend of a straight finger stays 0 however
+    far it tilts out of the image plane, unlike its projected length."""
+    out = []
+    for chain in FINGERS:
+        v = q[..., list(chain[1:]), :] - q[..., list(chain[:-1]), :]  # 4 bones
+        a, b = v[..., :-1, :], v[..., 1:, :]
+        na = np.linalg.norm(a, axis=-1)
+        nb = np.linalg.norm(b, axis=-1)
+        den = np.maximum(na * nb, 1e-12)
+        cos = (a * b).sum(-1) / den
+        sin = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / den
+        out += [cos, sin]
+    return np.concatenate(out, axis=-1)
+
+
+def finger_extension(q: Array) -> Array:
+    """(..., 21, 2) -> (..., 10): per finger, MCP-to-tip over the finger's bone-path length
+    (1 = straight, whatever the tilt), and tip-to-wrist over the longest wrist distance."""
+    straight, reach = [], []
+    for chain in FINGERS:
+        pts = q[..., list(chain[1:]), :]
+        path = np.linalg.norm(np.diff(pts, axis=-2), axis=-1).sum(-1)
+        chord = np.linalg.norm(pts[..., -1, :] - pts[..., 0, :], axis=-1)
+        straight.append(chord / np.maximum(path, 1e-9))
+        reach.append(np.linalg.norm(q[..., chain[-1], :], axis=-1))
+    return np.stack(straight + reach, axis=-1)
+
+
+def tip_gaps(q: Array) -> Array:
+    """(..., 21, 2) -> (..., 7): fingertip distances (thumb to each, neighbours)."""
+    return np.stack(
+        [np.linalg.norm(q[..., i, :] - q[..., j, :], axis=-1) for i, j in TIP_PAIRS], axis=-1
+    )
+
+
+def features_v2(points: npt.ArrayLike) -> npt.NDArray[np.float32]:
+    """(..., 21, 2+) -> (..., 109): the 62 paper features, 30 joint bends, 10 extensions,
+    7 fingertip gaps. Same invariances as ``features``."""
+    q = canonical_points(points)
+    flat = q.reshape(*q.shape[:-2], NUM_POINTS * 2)
+    parts = [flat, bone_lengths(q), joint_bends(q), finger_extension(q), tip_gaps(q)]
+    return np.concatenate(parts, axis=-1).astype(np.float32)
+
+
+FEATURE_SETS = {"paper": (features, NUM_FEATURES), "v2": (features_v2, NUM_FEATURES_V2)}

@@ -10,10 +10,12 @@ import csv
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from hyperpalm_gesture.data_fetch import default_dest, load_manifest
 from hyperpalm_schemas.hand import GESTURES, GestureLabel
 
 CLASSES: tuple[GestureLabel, ...] = (*GESTURES, GestureLabel.NONE)
@@ -46,16 +48,19 @@ PHOTO_CACHE = Path(__file__).resolve().parents[2] / "data" / "photo_landmarks.cs
 
 
 def data_root() -> Path:
-    """``$HYPERPALM_DATA``, else ``<repo>/../shared/data``."""
+    """``$HYPERPALM_DATA``, else ``<repo>/../shared/data``, else where ``hyperpalm data fetch``
+    puts it by default."""
     env = os.environ.get("HYPERPALM_DATA")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[4].parent / "shared" / "data"
+    beside = Path(__file__).resolve().parents[4].parent / "shared" / "data"
+    return beside if beside.is_dir() else default_dest()
 
 
 @dataclass
 class Dataset:
-    """Hand points (N, 21, 2) in image-axis units, labels (N,), source names, group ids."""
+    """Hand points (N, 21, 3) in image-axis units (z NaN where the source has none), labels
+    (N,), source names, group ids (rows of one photo, or one logged run)."""
 
     points: npt.NDArray[np.float64]
     labels: npt.NDArray[np.int64]
@@ -80,15 +85,17 @@ class Dataset:
 
 def extended_fingers(points: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
     """How many of index..pinky have the tip farther from the wrist than the PIP joint."""
-    d = np.linalg.norm(points - points[:, :1], axis=-1)
+    p = points[..., :2]
+    d = np.linalg.norm(p - p[:, :1], axis=-1)
     tips = np.array([8, 12, 16, 20])
     return np.asarray((d[:, tips] > d[:, tips - 2]).sum(axis=1), dtype=np.int64)
 
 
 def thumb_reach(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """Thumb tip to middle-finger MCP, in palm lengths (wrist to middle MCP)."""
-    palm = np.linalg.norm(points[:, 9] - points[:, 0], axis=-1)
-    reach = np.linalg.norm(points[:, 4] - points[:, 9], axis=-1)
+    p = points[..., :2]
+    palm = np.linalg.norm(p[:, 9] - p[:, 0], axis=-1)
+    reach = np.linalg.norm(p[:, 4] - p[:, 9], axis=-1)
     return np.asarray(reach / np.maximum(palm, 1e-9), dtype=np.float64)
 
 
@@ -125,7 +132,40 @@ def load_csvs(root: Path) -> Dataset:
     noisy |= (sources == "anisherdev") & (labels == TWO) & (thumb_reach(points) > THUMB_OUT)
     idx = np.flatnonzero(~noisy)
     groups = np.array([f"{s}:{i}" for i, s in enumerate(sources)])
-    return Dataset(points[idx], labels[idx], sources[idx], groups[idx])
+    return Dataset(with_nan_z(points[idx]), labels[idx], sources[idx], groups[idx])
+
+
+def with_nan_z(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(N, 21, 2) -> (N, 21, 3) with z unknown (NaN)."""
+    z = np.full((*points.shape[:-1], 1), np.nan)
+    return np.concatenate([points, z], axis=-1)
+
+
+def load_more(root: Path, manifest: dict[str, Any] | None = None) -> Dataset:
+    """The labelled CSVs of ``keypoints/more``, one source per repository (manifest order)."""
+    manifest = manifest or load_manifest()
+    pts: list[list[float]] = []
+    labels: list[int] = []
+    sources: list[str] = []
+    for src in manifest["sources"]:
+        if src["kind"] != "keypoints-labelled":
+            continue
+        with (root / src["files"][0]["path"]).open(newline="") as f:
+            for rec in csv.DictReader(f):
+                pts.append([float(rec[f"{a}{i}"]) for i in range(21) for a in "xy"])
+                labels.append(CLASSES.index(GestureLabel(rec["label"])))
+                sources.append(src["name"])
+    points = np.array(pts, dtype=np.float64).reshape(-1, 21, 2)
+    src_arr = np.array(sources)
+    groups = np.array([f"{s}:{i}" for i, s in enumerate(sources)])
+    return Dataset(with_nan_z(points), np.array(labels, dtype=np.int64), src_arr, groups)
+
+
+def full_dataset(root: Path) -> Dataset:
+    """Every keypoint CSV source plus the Sign-Language-Digits photo landmarks (HaGRID is
+    held out for evaluation)."""
+    photos = load_photo_cache(source="sign-language-digits")
+    return Dataset.concat([load_csvs(root), load_more(root), photos])
 
 
 def load_photo_cache(path: Path = PHOTO_CACHE, source: str | None = None) -> Dataset:
@@ -135,12 +175,12 @@ def load_photo_cache(path: Path = PHOTO_CACHE, source: str | None = None) -> Dat
         for rec in csv.DictReader(f):
             if source is not None and rec["source"] != source:
                 continue
-            pts.append([[float(rec[f"x{i}"]), float(rec[f"y{i}"])] for i in range(21)])
+            pts.append([[float(rec.get(f"{a}{i}", "nan")) for a in "xyz"] for i in range(21)])
             labels.append(CLASSES.index(GestureLabel(rec["label"])))
             sources.append(rec["source"])
             groups.append(rec["file"])
     return Dataset(
-        np.array(pts, dtype=np.float64).reshape(-1, 21, 2),
+        np.array(pts, dtype=np.float64).reshape(-1, 21, 3),
         np.array(labels, dtype=np.int64),
         np.array(sources),
         np.array(groups),

@@ -42,7 +42,8 @@ def fold_layers(model: Any) -> list[tuple[npt.NDArray[np.float32], npt.NDArray[n
 
 
 def build_graph(layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]]) -> Any:
-    """ONNX model: features (N, 62) -> probabilities (N, K)."""
+    """ONNX model: features (N, F) -> probabilities (N, K), and ``embedding`` (N, H), the last
+    hidden layer, which a user profile's head (``profile.py``) reads instead."""
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -57,6 +58,7 @@ def build_graph(layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float
             x = f"h{i}"
         else:
             nodes.append(helper.make_node("Softmax", [y], ["probabilities"], axis=1))
+            nodes.append(helper.make_node("Identity", [x], ["embedding"]))
     k = layers[-1][0].shape[0]
     graph = helper.make_graph(
         nodes,
@@ -66,7 +68,12 @@ def build_graph(layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float
                 "features", TensorProto.FLOAT, ["N", layers[0][0].shape[1]]
             )
         ],
-        [helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["N", k])],
+        [
+            helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["N", k]),
+            helper.make_tensor_value_info(
+                "embedding", TensorProto.FLOAT, ["N", layers[-1][0].shape[1]]
+            ),
+        ],
         inits,
     )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)])
@@ -76,10 +83,14 @@ def build_graph(layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float
     return model
 
 
-def export_onnx(model: Any, out: Path, meta: dict[str, Any]) -> None:
+def export_layers(
+    layers: list[tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]],
+    out: Path,
+    meta: dict[str, Any],
+) -> None:
     """Write ``out`` (.onnx) and ``out.with_suffix('.json')`` (class order, settings)."""
     import onnx
 
     out.parent.mkdir(parents=True, exist_ok=True)
-    onnx.save(build_graph(fold_layers(model)), str(out))
+    onnx.save(build_graph(layers), str(out))
     out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")

@@ -29,7 +29,7 @@ from hyperpalm_gesture.training.data import (
 
 PAD_TO = 200  # the 100x100 digit photos need a border before the palm detector sees a hand
 FIELDS = ["source", "file", "label", "handedness", "score"] + [
-    f"{a}{i}" for i in range(21) for a in "xy"
+    f"{a}{i}" for i in range(21) for a in "xyz"
 ]
 
 
@@ -61,7 +61,7 @@ def extract(root: Path, out: Path, task: Path | None = None) -> tuple[int, int]:
                 continue
             found += 1
             hand = hands[0]
-            pts = hand.points_px[:, :2] - np.array([dx, dy], dtype=np.float64)
+            pts = hand.points_px - np.array([dx, dy, 0.0], dtype=np.float64)
             rel = path.relative_to(root).as_posix()
             coords = [f"{v:.2f}" for v in pts.ravel()]
             side = hand.handedness or ""

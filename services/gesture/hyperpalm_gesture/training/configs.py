@@ -1,0 +1,27 @@
+"""The model variants compared by leave-one-source-out (see MODEL_CARD.md for the figures)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hyperpalm_gesture.training.mlp import PAPER
+
+FAST = {"epochs": 20, "batch": 512, "lr": 3e-3}  # the same recipe for every variant
+
+
+def variant(name: str, **changes: Any) -> dict[str, Any]:
+    return {**PAPER, **FAST, "name": name, **changes}
+
+
+DEFAULT = "v2_3d"  # the variant shipped as the default model (chosen on LOSO)
+THREE_D = {"augment": "3d", "tilt_deg": 50.0, "finger_sigma": 0.10}
+CONFIGS: dict[str, dict[str, Any]] = {
+    c["name"]: c
+    for c in (
+        variant("paper"),
+        variant("paper_3d", **THREE_D),
+        variant("v2_2d", features="v2"),
+        variant("v2_3d", features="v2", **THREE_D),
+        variant("v2_3d_bal", features="v2", source_balance=0.5, **THREE_D),
+    )
+}

@@ -1,0 +1,122 @@
+"""Leave one source out: train on every source but one, test on that one, for every source.
+
+    PYTHONPATH=<torch dir> python -m hyperpalm_gesture.training.loso --config v2_3d
+
+A source is one repository's logger (one person or a few, one webcam) or the photo set
+(218 people, one camera). The out-of-source logits of every row are saved
+(``build/loso/<config>.npz``); ``score`` turns them into the headline figures. The
+temperature applied to a source is fitted on the other sources' out-of-source logits only,
+so no row's own label ever calibrates it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from hyperpalm_gesture.training.configs import CONFIGS
+from hyperpalm_gesture.training.data import Dataset, data_root, full_dataset
+from hyperpalm_gesture.training.metrics import METRICS, source_scores
+from hyperpalm_gesture.training.mlp import (
+    augmented_pool,
+    fit_temperature,
+    softmax,
+    train,
+)
+
+BUILD = Path(__file__).resolve().parents[4] / "build" / "loso"
+SEED = 20240613
+
+
+def run(data: Dataset, cfg: dict[str, Any], seed: int = SEED) -> npt.NDArray[np.float64]:
+    """(N, 6) logits, each row's from the model trained without its source."""
+    logits = np.zeros((len(data), 6))
+    names = sorted(set(data.sources.tolist()))
+    pool = augmented_pool(data, cfg, seed + 1)
+    for i, name in enumerate(names):
+        t0 = time.perf_counter()
+        held = data.sources == name
+        keep = np.flatnonzero(~held)
+        model = train(data.subset(keep), cfg, seed, pool=pool[:, keep])
+        logits[held] = model.logits(model.featurise(data.points[held]))
+        print(f"  [{i + 1}/{len(names)}] {name}: {held.sum()} rows, "
+              f"{time.perf_counter() - t0:.1f} s", flush=True)  # fmt: skip
+    return logits
+
+
+def nested_temperatures(
+    logits: npt.NDArray[np.float64], labels: npt.NDArray[np.int64], sources: npt.NDArray[np.str_]
+) -> dict[str, float]:
+    """Per source, the temperature fitted on every other source's out-of-source logits."""
+    return {
+        str(s): fit_temperature(logits[sources != s], labels[sources != s])
+        for s in sorted(set(sources.tolist()))
+    }
+
+
+def score(
+    logits: npt.NDArray[np.float64],
+    data: Dataset,
+    threshold: float,
+    calibrate: bool = True,
+) -> dict[str, Any]:
+    """Per-source figures, then mean, worst (and which source) and pooled for each metric."""
+    temps = nested_temperatures(logits, data.labels, data.sources) if calibrate else {}
+    probs = np.zeros_like(logits)
+    per: dict[str, Any] = {}
+    for s in sorted(set(data.sources.tolist())):
+        m = data.sources == s
+        probs[m] = softmax(logits[m] / temps.get(s, 1.0))
+        per[s] = source_scores(probs[m], data.labels[m], threshold)
+        per[s]["temperature"] = temps.get(s, 1.0)
+    summary: dict[str, Any] = {}
+    for k in METRICS:
+        vals = {s: v[k] for s, v in per.items() if k in v}
+        worst = min(vals, key=lambda s: vals[s])
+        summary[k] = {
+            "mean": float(np.mean(list(vals.values()))),
+            "worst": vals[worst],
+            "worst_source": worst,
+            "sources": len(vals),
+        }
+    pooled = source_scores(probs, data.labels, threshold)
+    return {"threshold": threshold, "summary": summary, "pooled": pooled, "per_source": per}
+
+
+def probs_calibrated(logits: npt.NDArray[np.float64], data: Dataset) -> npt.NDArray[np.float64]:
+    temps = nested_temperatures(logits, data.labels, data.sources)
+    t = np.array([temps[str(s)] for s in data.sources])
+    return softmax(logits / t[:, None])
+
+
+def logits_path(name: str) -> Path:
+    return BUILD / f"{name}.npz"
+
+
+def main(argv: list[str] | None = None) -> None:
+    import torch
+
+    parser = argparse.ArgumentParser(description="leave-one-source-out run of one config")
+    parser.add_argument("--config", choices=sorted(CONFIGS), required=True)
+    parser.add_argument("--threshold", type=float, default=0.85)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    data = full_dataset(data_root())
+    cfg = CONFIGS[args.config]
+    t0 = time.perf_counter()
+    logits = run(data, cfg)
+    BUILD.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(logits_path(args.config), logits=logits)
+    result = score(logits, data, args.threshold)
+    print(json.dumps({"config": args.config, **result["summary"]}, indent=1))
+    print(f"{time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
