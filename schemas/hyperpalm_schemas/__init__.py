@@ -8,6 +8,7 @@ from hyperpalm_schemas.control import BodyCommand, ControlMode, InputSource, Mod
 from hyperpalm_schemas.hand import (
     GESTURES,
     NUM_LANDMARKS,
+    EnrolPrompt,
     Gesture,
     GestureLabel,
     HandLandmarks,
@@ -37,6 +38,7 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         CameraInfo,
         HandLandmarks,
         Gesture,
+        EnrolPrompt,
         HandPose,
         ModeState,
         BodyCommand,
@@ -68,6 +70,7 @@ __all__ = [
     "DecodeError",
     "DepthFrame",
     "EStop",
+    "EnrolPrompt",
     "EStopReset",
     "Gesture",
     "GestureLabel",

@@ -77,6 +77,19 @@ class Gesture(Message):
     processing_ms: float = Field(default=0.0, ge=0.0)
 
 
+class EnrolPrompt(Message):
+    """A step of ``hyperpalm enrol``: what the operator should show, and how far it got."""
+
+    profile: str = Field(min_length=1, max_length=64)
+    step: int = Field(ge=0, description="0-based step; steps == step on the final message")
+    steps: int = Field(gt=0)
+    label: GestureLabel = Field(description="the shape asked for; None = any other hand shape")
+    instruction: str = Field(max_length=200)
+    state: Literal["get_ready", "recording", "fitting", "done", "failed"]
+    progress: Unit = Field(description="share of this step's recording time gone")
+    samples: int = Field(default=0, ge=0, description="hands recorded in this step so far")
+
+
 class HandPose(Message):
     """The hand's 6D pose in the camera frame (x right, y down, z forward)."""
 

@@ -13,7 +13,7 @@ from typing import Generic, Literal, TypeVar
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 from hyperpalm_schemas.control import BodyCommand, ModeState
-from hyperpalm_schemas.hand import Gesture, HandLandmarks, HandPose
+from hyperpalm_schemas.hand import EnrolPrompt, Gesture, HandLandmarks, HandPose
 from hyperpalm_schemas.health import Health
 from hyperpalm_schemas.robot import (
     BodyState,
@@ -70,6 +70,7 @@ DEPTH = Topic("camera/depth", DepthFrame, "stream", "operator", "depth aligned t
 CAMERA_INFO = Topic("camera/info", CameraInfo, "stream", "operator", "intrinsics, depth scale")
 LANDMARKS = Topic("hand/landmarks", HandLandmarks, "stream", "operator", "21 MediaPipe landmarks")
 GESTURE = Topic("hand/gesture", Gesture, "stream", "operator", "gesture label, probabilities")
+ENROL = Topic("hand/enrol", EnrolPrompt, "event", "operator", "enrolment prompt, progress")
 HAND_POSE = Topic("hand/pose", HandPose, "stream", "operator", "6D hand pose, camera frame")
 MODE_STATE = Topic("modes/state", ModeState, "event", "operator", "mode state machine")
 BODY_COMMAND = Topic("cmd/body", BodyCommand, "stream", "operator", "body velocity/pose, with TTL")
@@ -88,6 +89,7 @@ TOPICS: tuple[Topic[Message], ...] = (
     CAMERA_INFO,
     LANDMARKS,
     GESTURE,
+    ENROL,
     HAND_POSE,
     MODE_STATE,
     BODY_COMMAND,

@@ -7,7 +7,7 @@ import numpy as np
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 from hyperpalm_schemas.control import BodyCommand, ControlMode, ModePhase, ModeState
-from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks, HandPose
+from hyperpalm_schemas.hand import EnrolPrompt, Gesture, GestureLabel, HandLandmarks, HandPose
 from hyperpalm_schemas.header import Header
 from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.keys import TOPICS, Topic
@@ -96,6 +96,17 @@ def examples(seq: int = 1) -> list[Message]:
             probabilities={GestureLabel.OPEN: 0.98, GestureLabel.ONE: 0.02},
             hand_present=True,
             processing_ms=0.2,
+        ),
+        EnrolPrompt(
+            header=h,
+            profile="alice",
+            step=2,
+            steps=7,
+            label=GestureLabel.THREE,
+            instruction="Index, middle and ring finger up",
+            state="recording",
+            progress=0.4,
+            samples=120,
         ),
         HandPose(
             header=h,

@@ -10,9 +10,10 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.classifier import GestureClassifier
+from hyperpalm_gesture.classifier import GestureClassifier, ProfileMismatchError
 from hyperpalm_gesture.landmarker import HandDetection, HandLandmarker, pad_border
 from hyperpalm_gesture.model_bundle import BundleMissingError
+from hyperpalm_gesture.profile import Profile, profile_path
 from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
@@ -23,6 +24,10 @@ from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
 
 log = logging.getLogger("hyperpalm.gesture")
+
+
+class ProfileMissingError(FileNotFoundError):
+    """The ``profile`` setting names a profile that was never enrolled."""
 
 
 def frame_pixels(frame: ColorFrame) -> npt.NDArray[np.uint8]:
@@ -65,6 +70,15 @@ class GestureService(Service):
         self.classifier = classifier or GestureClassifier(
             settings.model_path, settings.threshold, settings.threads
         )
+        if settings.profile:
+            path = profile_path(settings.profile)
+            if not path.is_file():
+                raise ProfileMissingError(
+                    f"no gesture profile {settings.profile!r} at {path}: "
+                    f"run hyperpalm enrol {settings.profile}"
+                )
+            self.classifier.use_profile(Profile.load(path))
+            log.info("gesture profile %s loaded from %s", settings.profile, path)
         self.filter = StabilityFilter(settings.stability_frames)
         self.processed = 0
         self.failures = 0
@@ -134,7 +148,8 @@ class GestureService(Service):
     def health(self) -> tuple[HealthStatus, str]:
         if self.failures and self.last_error:
             return HealthStatus.DEGRADED, f"{self.failures} bad frames; last: {self.last_error}"
-        return HealthStatus.OK, f"{self.processed} frames, {self.frames.overwritten} skipped"
+        who = f", profile {self.settings.profile}" if self.classifier.profile else ""
+        return HealthStatus.OK, f"{self.processed} frames, {self.frames.overwritten} skipped{who}"
 
     def close(self) -> None:
         self.landmarker.close()
@@ -152,5 +167,5 @@ def main() -> None:
     them, for no gain in latency (docs/benchmark.md, goal 3)."""
     try:
         run_service(lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings())
-    except BundleMissingError as exc:
+    except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

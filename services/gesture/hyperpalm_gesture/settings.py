@@ -36,3 +36,7 @@ class GestureSettings(HyperpalmSettings):
         default=0, ge=0, le=4096, description="pad frames smaller than this (px) before detection"
     )
     threads: int = Field(default=1, ge=1, le=8, description="onnxruntime threads")
+    profile: str | None = Field(
+        default=None,
+        description="a user's gesture profile from `hyperpalm enrol` (name or .npz path)",
+    )

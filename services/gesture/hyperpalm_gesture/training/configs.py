@@ -15,13 +15,16 @@ def variant(name: str, **changes: Any) -> dict[str, Any]:
 
 DEFAULT = "v2_3d"  # the variant shipped as the default model (chosen on LOSO)
 THREE_D = {"augment": "3d", "tilt_deg": 50.0, "finger_sigma": 0.10}
+# a smaller network in bigger batches: a third of the paper's compute per epoch
+SMALL = {"hidden": [128, 64], "batch": 1024, "lr": 4e-3, "epochs": 16}
 CONFIGS: dict[str, dict[str, Any]] = {
     c["name"]: c
     for c in (
         variant("paper"),
         variant("paper_3d", **THREE_D),
-        variant("v2_2d", features="v2"),
-        variant("v2_3d", features="v2", **THREE_D),
-        variant("v2_3d_bal", features="v2", source_balance=0.5, **THREE_D),
+        variant("paper_small", **SMALL),
+        variant("v2_2d", features="v2", **SMALL),
+        variant("v2_3d", features="v2", **THREE_D, **SMALL),
+        variant("v2_3d_bal", features="v2", source_balance=0.5, **THREE_D, **SMALL),
     )
 }

@@ -21,22 +21,63 @@ import numpy as np
 import numpy.typing as npt
 
 from hyperpalm_gesture.training.configs import CONFIGS
-from hyperpalm_gesture.training.data import Dataset, data_root, full_dataset
+from hyperpalm_gesture.profile import augmented_samples, fit_head
+from hyperpalm_gesture.training.data import CLASSES, Dataset, data_root, full_dataset
 from hyperpalm_gesture.training.metrics import METRICS, source_scores
 from hyperpalm_gesture.training.mlp import (
     augmented_pool,
     fit_temperature,
+    TrainedMLP,
     softmax,
     train,
 )
+
+PHOTO_SOURCES = {"sign-language-digits"}
 
 BUILD = Path(__file__).resolve().parents[4] / "build" / "loso"
 SEED = 20240613
 
 
-def run(data: Dataset, cfg: dict[str, Any], seed: int = SEED) -> npt.NDArray[np.float64]:
-    """(N, 6) logits, each row's from the model trained without its source."""
+ENROL_SHARE = 0.2  # of each class of a held-out person's rows, in logged order
+ENROL_MAX = 30  # rows per class at most (a second or two of a live enrolment)
+
+
+def enrol_split(data: Dataset, rows: npt.NDArray[np.int64]) -> npt.NDArray[np.bool_]:
+    """Of a held-out source's rows, the first ENROL_SHARE of each class (logged order)."""
+    first = np.zeros(len(rows), dtype=bool)
+    for c in np.unique(data.labels[rows]):
+        idx = np.flatnonzero(data.labels[rows] == c)
+        first[idx[: max(1, min(ENROL_MAX, int(len(idx) * ENROL_SHARE)))]] = True
+    return first
+
+
+def enrolled_logits(
+    model: TrainedMLP, data: Dataset, rows: npt.NDArray[np.int64]
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.float64]]:
+    """Fit a profile head on the enrol rows of a held-out person (as ``hyperpalm enrol``
+    does), and return (enrol mask, the adapted logits of every row)."""
+    first = enrol_split(data, rows)
+    samples = {
+        CLASSES[int(c)]: data.points[rows[first & (data.labels[rows] == c)]]
+        for c in np.unique(data.labels[rows])
+    }
+    pts, ys = augmented_samples(samples, CLASSES)
+    emb = model.embedding(model.featurise(pts))
+    w0, b0 = (a.astype(np.float64) for a in model.layers[-1])
+    w, b = fit_head(emb, ys, w0, b0)
+    adapted = model.embedding(model.featurise(data.points[rows])) @ w.T.astype(np.float64) + b
+    return first, adapted
+
+
+def run(
+    data: Dataset, cfg: dict[str, Any], seed: int = SEED
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """(N, 6) logits, each row's from the model trained without its source; the same after
+    enrolment on the first rows of that source (NaN for photos, which have one photo per
+    person and gesture), and the mask of those enrol rows."""
     logits = np.zeros((len(data), 6))
+    adapted = np.full((len(data), 6), np.nan)
+    enrol_rows = np.zeros(len(data), dtype=bool)
     names = sorted(set(data.sources.tolist()))
     pool = augmented_pool(data, cfg, seed + 1)
     for i, name in enumerate(names):
@@ -45,9 +86,13 @@ def run(data: Dataset, cfg: dict[str, Any], seed: int = SEED) -> npt.NDArray[np.
         keep = np.flatnonzero(~held)
         model = train(data.subset(keep), cfg, seed, pool=pool[:, keep])
         logits[held] = model.logits(model.featurise(data.points[held]))
+        if name not in PHOTO_SOURCES:
+            rows = np.flatnonzero(held)
+            first, z = enrolled_logits(model, data, rows)
+            adapted[rows], enrol_rows[rows] = z, first
         print(f"  [{i + 1}/{len(names)}] {name}: {held.sum()} rows, "
               f"{time.perf_counter() - t0:.1f} s", flush=True)  # fmt: skip
-    return logits
+    return logits, adapted, enrol_rows
 
 
 def nested_temperatures(
@@ -110,9 +155,11 @@ def main(argv: list[str] | None = None) -> None:
     data = full_dataset(data_root())
     cfg = CONFIGS[args.config]
     t0 = time.perf_counter()
-    logits = run(data, cfg)
+    logits, adapted, enrol_rows = run(data, cfg)
     BUILD.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(logits_path(args.config), logits=logits)
+    np.savez_compressed(
+        logits_path(args.config), logits=logits, adapted=adapted, enrol_rows=enrol_rows
+    )
     result = score(logits, data, args.threshold)
     print(json.dumps({"config": args.config, **result["summary"]}, indent=1))
     print(f"{time.perf_counter() - t0:.0f} s")

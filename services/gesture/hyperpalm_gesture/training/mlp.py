@@ -46,13 +46,16 @@ class TrainedMLP:
     config: dict[str, Any]
     temperature: float = 1.0
 
-    def logits(self, feats: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
+    def embedding(self, feats: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
+        """The last hidden layer (what a profile's head reads)."""
         h = np.asarray(feats, dtype=np.float64)
-        for i, (w, b) in enumerate(self.layers):
-            h = h @ w.T.astype(np.float64) + b
-            if i < len(self.layers) - 1:
-                h = np.maximum(h, 0.0)
+        for w, b in self.layers[:-1]:
+            h = np.maximum(h @ w.T.astype(np.float64) + b, 0.0)
         return h
+
+    def logits(self, feats: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
+        w, b = self.layers[-1]
+        return np.asarray(self.embedding(feats) @ w.T.astype(np.float64) + b, dtype=np.float64)
 
     def featurise(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float32]:
         fn, _ = FEATURE_SETS[self.config["features"]]
