@@ -42,6 +42,7 @@ log = logging.getLogger("hyperpalm.console")
 SHOWN: dict[str, Topic[Any]] = {
     "landmarks": keys.LANDMARKS,
     "gesture": keys.GESTURE,
+    "enrol": keys.ENROL,
     "hand_pose": keys.HAND_POSE,
     "mode": keys.MODE_STATE,
     "body_command": keys.BODY_COMMAND,

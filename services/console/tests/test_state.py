@@ -212,3 +212,25 @@ def test_rates_count_messages_per_second() -> None:
     assert rates["hand/gesture"] == pytest.approx(20.0, abs=1.5)
     assert rates["robot/camera/color"] == pytest.approx(20.0, abs=1.5)
     assert rates["safety/state"] == 0.0
+
+
+def test_the_enrolment_prompt_reaches_the_page() -> None:
+    from hyperpalm_schemas import EnrolPrompt, GestureLabel
+
+    bus, svc = make()
+    prompt = EnrolPrompt(
+        header=header("enrol", 3, T0),
+        profile="ana",
+        step=1,
+        steps=7,
+        label=GestureLabel.TWO,
+        instruction="Two: index and middle finger up (a V)",
+        state="recording",
+        progress=0.5,
+        samples=42,
+    )
+    bus.publish(keys.ENROL, prompt)
+    svc.tick(T0 + 20 * MS)
+    e = svc.last_state["values"]["enrol"]
+    assert (e["profile"], e["step"], e["state"], e["samples"]) == ("ana", 1, "recording", 42)
+    assert e["instruction"].startswith("Two")

@@ -44,6 +44,10 @@ Progress = Callable[[float, int], None]
 PHOTO_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp"}
 
 
+class EnrolmentError(ValueError):
+    """Nothing to fit a profile to."""
+
+
 @dataclass(frozen=True)
 class Step:
     label: G
@@ -118,6 +122,9 @@ class PhotoFeed:
         self._used.add(step.label)
         paths = self.photos(step.label)
         got: list[F64] = []
+        if not paths:
+            progress(1.0, 0)
+            return got
         with HandLandmarker(self.task_path, video=False) as landmarker:
             for i, path in enumerate(paths):
                 image = cv2.imread(str(path))
@@ -130,8 +137,6 @@ class PhotoFeed:
                         pts[:, 1] -= dy
                         got.append(pts)
                 progress((i + 1) / len(paths), len(got))
-        if not paths:
-            progress(1.0, 0)
         return got
 
 
@@ -142,7 +147,7 @@ def adapt(
     t0 = time.perf_counter()
     stacked = {k: np.stack(v) for k, v in samples.items() if v}
     if not stacked:
-        raise ValueError("no hand was recorded in any step")
+        raise EnrolmentError("no hand was recorded in any step")
     points, labels = augmented_samples(stacked, classifier.classes, seed)
     emb = classifier.embedding(classifier.features(points)).astype(np.float64)
     w0, b0 = classifier.base_head()
@@ -175,11 +180,11 @@ class Enrolment:
         self.prompts: list[Any] = []
 
     def tell(self, step: int, label: G, text: str, state: str, progress: float, n: int) -> None:
-        from hyperpalm_schemas import Header, keys
+        from hyperpalm_schemas import Header, keys, now_ns
         from hyperpalm_schemas.hand import EnrolPrompt
 
         msg = EnrolPrompt(
-            header=Header(source="enrol", seq=len(self.prompts) + 1),
+            header=Header(source="enrol", seq=len(self.prompts) + 1, stamp_ns=now_ns()),
             profile=self.name,
             step=step,
             steps=len(STEPS),
@@ -213,7 +218,7 @@ class Enrolment:
         self.tell(len(STEPS) - 1, G.NONE, "fitting your profile", "fitting", 1.0, 0)
         try:
             profile = adapt(self.classifier, samples, self.name)
-        except ValueError as exc:
+        except EnrolmentError as exc:
             self.tell(len(STEPS), G.NONE, str(exc)[:200], "failed", 1.0, 0)
             raise
         path = profile.save(profile_path(self.name))
@@ -243,7 +248,7 @@ def cmd_enrol(args: argparse.Namespace) -> int:
         feed = BusFeed(bus, settle_s=args.settle)
     try:
         Enrolment(args.name, feed, classifier, bus, args.seconds).run()
-    except ValueError as exc:
+    except (EnrolmentError, ValueError) as exc:  # also a bad profile name
         print(f"enrolment failed: {exc}", file=sys.stderr)
         return 1
     finally:

@@ -16,7 +16,10 @@ from hyperpalm_schemas import Header, keys
 from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import GestureLabel as G
 
-HAGRID = {"fist": G.CLOSE, "one": G.ONE, "peace": G.TWO, "three": G.THREE, "palm": G.OPEN}
+# HaGRID crops shipped with the camera's demo source (CC BY-SA 4.0 variant, see ATTRIBUTION.md)
+ASSETS = Path(__file__).resolve().parents[2] / "camera" / "hyperpalm_camera" / "assets"
+PHOTOS = {"close": G.CLOSE, "one": G.ONE, "two": G.TWO, "three": G.THREE, "open": G.OPEN}
+PERSON = Path(__file__).resolve().parent / "data" / "person"
 
 
 @pytest.fixture(scope="module")
@@ -37,18 +40,18 @@ def frame(image: np.ndarray, seq: int, jpeg: bool = False) -> ColorFrame:
     return ColorFrame(header=header, camera="test", encoding="bgr8", width=w, height=h, image=image)
 
 
-def photo(root: Path, name: str) -> np.ndarray:
-    image = cv2.imread(str(root / "gestures" / "images" / "hagrid-samples" / f"{name}.jpg"))
+def photo(name: str) -> np.ndarray:
+    image = cv2.imread(str(ASSETS / f"{name}.jpg"))
     assert image is not None
     return np.asarray(image, dtype=np.uint8)
 
 
-def test_publishes_gestures_of_real_photos(service: GestureService, shared_data: Path) -> None:
+def test_publishes_gestures_of_real_photos(service: GestureService) -> None:
     bus = service.bus
     assert isinstance(bus, MemoryBus)
     seq = 0
-    for name, expected in HAGRID.items():
-        image = photo(shared_data, name)
+    for name, expected in PHOTOS.items():
+        image = photo(name)
         for _ in range(4):  # the stability filter needs 3 equal frames
             seq += 1
             bus.publish(keys.COLOR, frame(image, seq, jpeg=seq % 2 == 0))
@@ -67,7 +70,7 @@ def test_publishes_gestures_of_real_photos(service: GestureService, shared_data:
     assert 0 <= min(xs) < max(xs) <= lm.image_width
 
 
-def test_no_hand_and_latest_only(service: GestureService, shared_data: Path) -> None:
+def test_no_hand_and_latest_only(service: GestureService) -> None:
     bus = service.bus
     assert isinstance(bus, MemoryBus)
     before = len(bus.messages(keys.GESTURE))
@@ -82,10 +85,9 @@ def test_no_hand_and_latest_only(service: GestureService, shared_data: Path) -> 
     assert not bus.messages(keys.LANDMARKS)[-1].detected
 
 
-def test_small_photo_padding(task_path: Path, shared_data: Path) -> None:
+def test_small_photo_padding(task_path: Path) -> None:
     """A 100x100 sign-language photo needs the pad_to border to find the hand."""
-    digits = shared_data / "gestures" / "images" / "sign-language-digits" / "5"
-    image = np.asarray(cv2.imread(str(sorted(digits.glob("*.JPG"))[0])), dtype=np.uint8)
+    image = np.asarray(cv2.imread(str(next((PERSON / "Open").glob("*.JPG")))), dtype=np.uint8)
     svc = GestureService(MemoryBus(), GestureSettings(task_path=task_path, pad_to=200))
     try:
         for seq in range(1, 4):

@@ -152,6 +152,20 @@ function render() {
     `<tr><td>${escapeHtml(k)}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
   staleClass("gesture-label", "gesture");
 
+  // hyperpalm enrol's prompt: shown while it runs, and for 10 s after it ends
+  const e = v.enrol;
+  const enrolAge = state.ages_ms.enrol;
+  const enrolOn = e && (enrolAge < 10000 || !["done", "failed"].includes(e.state));
+  $("enrol").hidden = !enrolOn;
+  if (enrolOn) {
+    setText("enrol-profile", e.profile);
+    setText("enrol-step", `${Math.min(e.step + 1, e.steps)}/${e.steps}`);
+    setText("enrol-state", e.state.replace("_", " "));
+    setText("enrol-text", e.instruction);
+    setText("enrol-samples", String(e.samples));
+    $("enrol-bar").style.width = `${e.progress * 100}%`;
+  }
+
   const m = v.mode;
   setText("mode", m ? m.mode : "–");
   const phase = $("phase");

@@ -20,14 +20,14 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.training.configs import CONFIGS
 from hyperpalm_gesture.profile import augmented_samples, fit_head
+from hyperpalm_gesture.training.configs import CONFIGS
 from hyperpalm_gesture.training.data import CLASSES, Dataset, data_root, full_dataset
 from hyperpalm_gesture.training.metrics import METRICS, source_scores
 from hyperpalm_gesture.training.mlp import (
+    TrainedMLP,
     augmented_pool,
     fit_temperature,
-    TrainedMLP,
     softmax,
     train,
 )

@@ -1,10 +1,18 @@
-"""Score the committed ONNX model on the 25 % test split and write the report.
+"""Print and write every figure of the gesture model card (no torch needed).
 
     python -m hyperpalm_gesture.training.report
 
-Writes services/gesture/reports/{report.md, metrics.json, confusion_matrix.png,
-accuracy_curves.png}. Runs the model through ``GestureClassifier`` (onnxruntime), the
-same path as the service; no torch needed.
+- leave-one-source-out for each variant run by ``loso.py`` (mean, worst source, pooled;
+  temperature fitted on the other sources only), and the default's per-source table;
+- the threshold sweep on those out-of-source probabilities, and the reliability diagram;
+- what enrolment adds for a held-out person (``loso.py`` fits a profile on the first rows
+  of each held-out source and scores the rest);
+- the random 75/25 split (secondary) and the HaGRID photos, never trained on, through the
+  shipped ONNX models (``GestureClassifier``, the service's path).
+
+Reads ``build/loso/<variant>.npz`` when there (``make loso-gesture``), else the figures
+committed in ``reports/loso.json``. Writes ``reports/{report.md, loso.json, metrics.json,
+reliability.png, loso_sources.png, threshold.png}``.
 """
 
 from __future__ import annotations
@@ -16,177 +24,326 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.classifier import GestureClassifier
-from hyperpalm_gesture.features import features
+from hyperpalm_gesture.classifier import MODELS, GestureClassifier
+from hyperpalm_gesture.training.configs import CONFIGS, DEFAULT
 from hyperpalm_gesture.training.data import (
     CLASSES,
-    NONE,
     Dataset,
     data_root,
+    full_dataset,
     load_photo_cache,
-    stratified_split,
 )
-from hyperpalm_gesture.training.train import REPORT_DIR, SEED, TEST_FRACTION, full_dataset
+from hyperpalm_gesture.training.loso import logits_path, nested_temperatures, score
+from hyperpalm_gesture.training.metrics import METRICS, source_scores
+from hyperpalm_gesture.training.mlp import softmax
 
-GOALS = {"closed_set_accuracy": 0.99, "rejected_non_gestures": 0.90, "accepted_gestures": 0.97}
-
-
-def predictions(clf: GestureClassifier, data: Dataset) -> tuple[npt.NDArray[np.int64], Any]:
-    """Thresholded class index per row (5 = None), and the probabilities."""
-    probs = clf.probabilities(features(data.points))
-    labels = clf.labels(probs)
-    return np.array([CLASSES.index(lab) for lab in labels], dtype=np.int64), probs
-
-
-def scores(clf: GestureClassifier, data: Dataset) -> dict[str, Any]:
-    """Closed-set accuracy, open-set accuracy, rejection, acceptance, per-class P/R."""
-    pred, probs = predictions(clf, data)
-    y = data.labels
-    gest = y != NONE
-    out: dict[str, Any] = {"n": len(y), "n_gestures": int(gest.sum()), "n_none": int((~gest).sum())}
-    if gest.any():
-        out["closed_set_accuracy"] = float((probs[gest, :5].argmax(1) == y[gest]).mean())
-        out["accepted_gestures"] = float((pred[gest] != NONE).mean())
-        out["accepted_and_correct"] = float((pred[gest] == y[gest]).mean())
-    if (~gest).any():
-        out["rejected_non_gestures"] = float((pred[~gest] == NONE).mean())
-    out["open_set_accuracy"] = float((pred == y).mean())
-    per_class = {}
-    for k, name in enumerate(CLASSES):
-        tp = int(((pred == k) & (y == k)).sum())
-        n_pred, n_true = int((pred == k).sum()), int((y == k).sum())
-        per_class[name.value] = {
-            "precision": tp / n_pred if n_pred else None,
-            "recall": tp / n_true if n_true else None,
-            "support": n_true,
-        }
-    out["per_class"] = per_class
-    cm = np.zeros((len(CLASSES), len(CLASSES)), dtype=np.int64)
-    np.add.at(cm, (y, pred), 1)
-    out["confusion"] = cm.tolist()
-    return out
-
-
-def plot_confusion(cm: npt.NDArray[np.int64], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = [c.value for c in CLASSES]
-    fig, ax = plt.subplots(figsize=(6, 5))
-    norm = cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
-    ax.imshow(norm, cmap="Blues", vmin=0, vmax=1)
-    for i in range(len(names)):
-        for j in range(len(names)):
-            color = "white" if norm[i, j] > 0.5 else "black"
-            ax.text(j, i, str(cm[i, j]), ha="center", va="center", color=color, fontsize=9)
-    ax.set_xticks(range(len(names)), names)
-    ax.set_yticks(range(len(names)), names)
-    ax.set_xlabel("predicted (threshold applied)")
-    ax.set_ylabel("true")
-    ax.set_title("Gesture MLP, 25 % test split")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_curves(history: list[dict[str, float]], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    epochs = [h["epoch"] for h in history]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(epochs, [h["train_acc"] for h in history], label="train (un-augmented)")
-    ax.plot(epochs, [h["val_acc"] for h in history], label="validation (test split, 5 gestures)")
-    ax.set_xlabel("epoch")
-    ax.set_ylabel("accuracy")
-    ax.set_ylim(0.8, 1.0)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    ax.set_title("Training and validation accuracy")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+REPORT_DIR = Path(__file__).resolve().parents[2] / "reports"
+GOALS = {"accuracy": 0.97, "worst_accuracy": 0.90, "rejected": 0.90, "accepted": 0.95}
+THRESHOLDS = (0.5, 0.6, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95)
+BINS = np.linspace(0.0, 1.0, 11)
 
 
 def pct(v: float | None) -> str:
-    return "n/a" if v is None else f"{100 * v:.2f} %"
+    return "n/a" if v is None else f"{100 * v:.1f} %"
 
 
-def markdown(metrics: dict[str, Any]) -> str:
-    t = metrics["test"]
-    lines = ["# Gesture MLP report", "", f"Model: `{metrics['model']}` ({metrics['variant']}).", ""]
-    lines += ["## 25 % test split (stratified by label and source, grouped by photo)", ""]
-    lines += ["| metric | value | goal |", "|---|---|---|"]
-    for key in ("closed_set_accuracy", "rejected_non_gestures", "accepted_gestures"):
-        lines.append(f"| {key} | {pct(t.get(key))} | >= {pct(GOALS[key])} |")
-    for key in ("accepted_and_correct", "open_set_accuracy"):
-        lines.append(f"| {key} | {pct(t.get(key))} | |")
-    lines += ["", f"Rows: {t['n']} ({t['n_gestures']} gestures, {t['n_none']} None).", ""]
-    lines += ["| class | precision | recall | support |", "|---|---|---|---|"]
-    for name, pc in t["per_class"].items():
-        lines.append(f"| {name} | {pct(pc['precision'])} | {pct(pc['recall'])} | {pc['support']} |")
-    lines += [
-        "",
-        "## Test split by source",
-        "",
-        "| source | n | closed-set acc | accepted | rejected None |",
-    ]
-    lines += ["|---|---|---|---|---|"]
-    for src, s in metrics["by_source"].items():
+def calibrated(logits: npt.NDArray[np.float64], data: Dataset) -> npt.NDArray[np.float64]:
+    temps = nested_temperatures(logits, data.labels, data.sources)
+    t = np.array([temps[str(s)] for s in data.sources])
+    return softmax(logits / t[:, None])
+
+
+def reliability(probs: npt.NDArray[np.float64], labels: npt.NDArray[np.int64]) -> Any:
+    """Per confidence bin: rows, mean confidence, share right (6-way, None included)."""
+    conf, right = probs.max(1), probs.argmax(1) == labels
+    rows = []
+    for lo, hi in zip(BINS[:-1], BINS[1:], strict=True):
+        m = (conf >= lo) & (conf < hi if hi < 1 else conf <= hi)
+        if m.any():
+            rows.append({"lo": lo, "hi": hi, "n": int(m.sum()),
+                         "confidence": float(conf[m].mean()), "accuracy": float(right[m].mean())})  # fmt: skip
+    ece = sum(r["n"] * abs(r["confidence"] - r["accuracy"]) for r in rows) / len(labels)
+    return {"bins": rows, "ece": float(ece)}
+
+
+def threshold_sweep(probs: npt.NDArray[np.float64], data: Dataset) -> dict[str, dict[str, float]]:
+    out = {}
+    for t in THRESHOLDS:
+        per = [
+            source_scores(probs[data.sources == s], data.labels[data.sources == s], t)
+            for s in sorted(set(data.sources.tolist()))
+        ]
+        out[f"{t:.2f}"] = {k: float(np.mean([p[k] for p in per if k in p])) for k in METRICS}
+    return out
+
+
+def enrolment(z: Any, data: Dataset, threshold: float) -> dict[str, Any]:
+    """Base vs profile head on the held-out persons' rows after their enrol rows."""
+    adapted, enrol_rows = z["adapted"], z["enrol_rows"]
+    logits = z["logits"]
+    per: dict[str, Any] = {}
+    for s in sorted(set(data.sources.tolist())):
+        m = (data.sources == s) & ~enrol_rows & np.isfinite(adapted).all(1)
+        if not m.any() or len(set(data.labels[data.sources == s].tolist())) < 2:
+            continue  # one-class sources: an enrolment of one shape says little
+        y = data.labels[m]
+        per[s] = {
+            "base": source_scores(softmax(logits[m]), y, threshold),
+            "enrolled": source_scores(softmax(adapted[m]), y, threshold),
+            "enrol_rows": int((enrol_rows & (data.sources == s)).sum()),
+        }
+    summary: dict[str, Any] = {"persons": len(per)}
+    for side in ("base", "enrolled"):
+        for k in METRICS:
+            vals = [p[side][k] for p in per.values() if k in p[side]]
+            summary[f"{side}_{k}_mean"] = float(np.mean(vals))
+            summary[f"{side}_{k}_worst"] = float(np.min(vals))
+    return {"summary": summary, "per_person": per}
+
+
+def loso_figures(data: Dataset) -> dict[str, Any]:
+    """Every variant with saved out-of-source logits (else the committed figures)."""
+    committed = REPORT_DIR / "loso.json"
+    old = json.loads(committed.read_text()) if committed.is_file() else {}
+    out: dict[str, Any] = {"variants": dict(old.get("variants", {}))}
+    for name in CONFIGS:
+        path = logits_path(name)
+        if not path.is_file():
+            continue
+        with np.load(path) as z:
+            logits = z["logits"]
+            entry: dict[str, Any] = {
+                "config": CONFIGS[name],
+                "calibrated": score(logits, data, 0.85),
+                "uncalibrated": score(logits, data, 0.85, calibrate=False)["summary"],
+            }
+            probs = calibrated(logits, data)
+            entry["threshold_sweep"] = threshold_sweep(probs, data)
+            entry["reliability"] = reliability(probs, data.labels)
+            entry["reliability_uncalibrated"] = reliability(softmax(logits), data.labels)
+            if "adapted" in z.files and np.isfinite(z["adapted"]).any():
+                entry["enrolment"] = enrolment(z, data, 0.85)
+        out["variants"][name] = entry
+    return out
+
+
+def shipped_scores(data: Dataset) -> dict[str, Any]:
+    """The committed ONNX models on the HaGRID photos (never trained on)."""
+    hagrid = load_photo_cache(source="hagrid")
+    out: dict[str, Any] = {}
+    for variant, path in MODELS.items():
+        clf = GestureClassifier(path)
+        probs = clf.probabilities(clf.features(hagrid.points)).astype(np.float64)
+        labels = clf.labels(probs.astype(np.float32))
+        out[variant] = {
+            "model": path.name,
+            "meta_variant": clf.metadata.get("variant"),
+            "temperature": clf.metadata.get("temperature"),
+            "hagrid": source_scores(probs, hagrid.labels, clf.threshold),
+            "hagrid_rows": [
+                {
+                    "file": Path(str(g)).name,
+                    "true": CLASSES[int(t)].value,
+                    "pred": lab.value,
+                    "confidence": round(float(p.max()), 3),
+                }
+                for g, t, lab, p in zip(hagrid.groups, hagrid.labels, labels, probs, strict=True)
+            ],  # fmt: skip
+        }
+    return out
+
+
+def plot_reliability(entry: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot([0, 1], [0, 1], color="grey", lw=1, ls="--", label="perfect")
+    for key, name in (("reliability_uncalibrated", "T = 1"), ("reliability", "temperature")):
+        bins = entry[key]["bins"]
+        ax.plot([b["confidence"] for b in bins], [b["accuracy"] for b in bins], marker="o",
+                label=f"{name} (ECE {100 * entry[key]['ece']:.1f} %)")  # fmt: skip
+    ax.axvline(0.85, color="red", lw=0.8, ls=":")
+    ax.set_xlabel("confidence (top probability)")
+    ax.set_ylabel("share right (6 classes, None included)")
+    ax.set_title("Reliability, leave-one-source-out")
+    ax.legend(loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_sources(variants: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [n for n in ("paper", DEFAULT) if n in variants]
+    per0 = variants[shown[-1]]["calibrated"]["per_source"]
+    names = sorted(per0, key=lambda s: per0[s].get("accuracy", per0[s].get("rejected", 1)))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 9), sharey=True)
+    for ax, key, title in ((axes[0], "accuracy", "accuracy, 5 gestures"),
+                           (axes[1], "rejected", "None rejected")):  # fmt: skip
+        y = np.arange(len(names))
+        for i, n in enumerate(shown):
+            per = variants[n]["calibrated"]["per_source"]
+            vals = [per[s].get(key, np.nan) for s in names]
+            ax.barh(y + 0.4 * i, vals, height=0.4, label=n)
+        ax.set_yticks(y + 0.2, [s.split("/")[0][:22] for s in names], fontsize=7)
+        ax.set_xlim(0.5, 1.0)
+        ax.set_title(title)
+        ax.grid(axis="x", alpha=0.3)
+    axes[1].legend(loc="lower right")
+    fig.suptitle("Leave one source out: each source scored by a model that never saw it")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_threshold(entry: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweep = entry["threshold_sweep"]
+    ts = [float(t) for t in sweep]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for k, name in (("accepted", "true gestures accepted"), ("rejected", "None rejected"),
+                    ("accepted_correct", "accepted and right")):  # fmt: skip
+        ax.plot(ts, [sweep[t][k] for t in sweep], marker="o", label=name)
+    ax.set_xlabel("threshold")
+    ax.set_ylabel("mean over held-out sources")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("Threshold, leave-one-source-out (calibrated)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def loso_table(variants: dict[str, Any]) -> list[str]:
+    lines = ["| variant | accuracy mean | worst (source) | accepted mean | worst | "
+             "None rejected mean | worst | accepted and right mean |", "|---" * 8 + "|"]  # fmt: skip
+    for name, v in variants.items():
+        s = v["calibrated"]["summary"]
         lines.append(
-            f"| {src} | {s['n']} | {pct(s.get('closed_set_accuracy'))} | "
-            f"{pct(s.get('accepted_gestures'))} | {pct(s.get('rejected_non_gestures'))} |"
+            f"| `{name}` | {pct(s['accuracy']['mean'])} | {pct(s['accuracy']['worst'])} "
+            f"({s['accuracy']['worst_source']}) | {pct(s['accepted']['mean'])} | "
+            f"{pct(s['accepted']['worst'])} | {pct(s['rejected']['mean'])} | "
+            f"{pct(s['rejected']['worst'])} ({s['rejected']['worst_source']}) | "
+            f"{pct(s['accepted_correct']['mean'])} |"
         )
-    h = metrics["hagrid"]
-    lines += ["", "## HaGRID samples (another camera and people; never trained on)", ""]
-    lines += [
-        f"{h['n']} photos with a hand found. "
-        f"Closed-set accuracy {pct(h.get('closed_set_accuracy'))}, "
-        f"accepted {pct(h.get('accepted_gestures'))}, "
-        f"None rejected {pct(h.get('rejected_non_gestures'))}.",
-        "",
-    ]
-    lines += ["| photo | true | predicted | confidence |", "|---|---|---|---|"]
-    for row in metrics["hagrid_rows"]:
-        lines.append(f"| {row['file']} | {row['true']} | {row['pred']} | {row['confidence']:.3f} |")
-    lines += ["", "![confusion](confusion_matrix.png)", "", "![curves](accuracy_curves.png)", ""]
+    return lines
+
+
+def markdown(loso: dict[str, Any], shipped: dict[str, Any], split: dict[str, Any]) -> str:
+    variants = loso["variants"]
+    d = variants.get(DEFAULT)
+    lines = ["# Gesture classifier report", "",
+             "Generated by `python -m hyperpalm_gesture.training.report`.", ""]  # fmt: skip
+    lines += ["## Leave one source out (headline)", "",
+              "Each of the 43 sources is scored by a model trained on the other 42; the "
+              "temperature applied to a source is fitted on the other sources' out-of-source "
+              "logits; threshold 0.85. Mean and worst are over sources.", ""]  # fmt: skip
+    lines += loso_table(variants) + [""]
+    if d:
+        lines += [f"### `{DEFAULT}` per source", "",
+                  "| source | rows | accuracy | accepted | None rejected | T |",
+                  "|---|---|---|---|---|---|"]  # fmt: skip
+        for s, v in d["calibrated"]["per_source"].items():
+            lines.append(f"| {s} | {v['n']} | {pct(v.get('accuracy'))} | "
+                         f"{pct(v.get('accepted'))} | {pct(v.get('rejected'))} | "
+                         f"{v['temperature']:.2f} |")  # fmt: skip
+        lines += ["", "### Threshold sweep (mean over sources, calibrated)", "",
+                  "| threshold | accuracy | accepted | accepted and right | None rejected |",
+                  "|---|---|---|---|---|"]  # fmt: skip
+        for t, v in d["threshold_sweep"].items():
+            lines.append(f"| {t} | {pct(v['accuracy'])} | {pct(v['accepted'])} | "
+                         f"{pct(v['accepted_correct'])} | {pct(v['rejected'])} |")  # fmt: skip
+        lines += ["", "### Reliability (does 0.85 mean 85 %?)", "",
+                  "| confidence bin | rows | mean confidence | share right |", "|---|---|---|---|"]  # fmt: skip
+        for b in d["reliability"]["bins"]:
+            lines.append(f"| {b['lo']:.1f}-{b['hi']:.1f} | {b['n']} | {pct(b['confidence'])} | "
+                         f"{pct(b['accuracy'])} |")  # fmt: skip
+        lines += ["", f"Expected calibration error {pct(d['reliability']['ece'])} with the "
+                  f"temperature, {pct(d['reliability_uncalibrated']['ece'])} without.", ""]  # fmt: skip
+        if "enrolment" in d:
+            e = d["enrolment"]["summary"]
+            lines += ["## Enrolment: leave one person out", "",
+                      f"{e['persons']} held-out keypoint sources (one person's logger each) "
+                      "with two classes or more: a profile is fitted on the first 20 % (at most "
+                      "30 rows) of each class, in logged order, and the rest is scored. "
+                      "No temperature on either side.", "",
+                      "| | accuracy mean | worst | accepted mean | worst | None rejected mean "
+                      "| worst |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+            for side in ("base", "enrolled"):
+                lines.append(
+                    f"| {side} | {pct(e[f'{side}_accuracy_mean'])} | "
+                    f"{pct(e[f'{side}_accuracy_worst'])} | {pct(e[f'{side}_accepted_mean'])} | "
+                    f"{pct(e[f'{side}_accepted_worst'])} | {pct(e[f'{side}_rejected_mean'])} | "
+                    f"{pct(e[f'{side}_rejected_worst'])} |"
+                )
+            lines.append("")
+    lines += ["## Random 75/25 split (secondary: rows of the same people on both sides)", "",
+              "| variant | accuracy | accepted | None rejected |", "|---|---|---|---|"]  # fmt: skip
+    for name, s in split.items():
+        lines.append(f"| `{name}` | {pct(s.get('accuracy'))} | {pct(s.get('accepted'))} | "
+                     f"{pct(s.get('rejected'))} |")  # fmt: skip
+    lines += ["", "## HaGRID photos (another camera and people, never trained on)", "",
+              "| photo | true | " + " | ".join(shipped) + " |", "|---" * (2 + len(shipped)) + "|"]  # fmt: skip
+    rows = {v: {r["file"]: r for r in s["hagrid_rows"]} for v, s in shipped.items()}
+    first = next(iter(rows.values()))
+    for f, r in first.items():
+        cells = " | ".join(f"{rows[v][f]['pred']} {rows[v][f]['confidence']:.2f}" for v in rows)
+        lines.append(f"| {f} | {r['true']} | {cells} |")
+    lines += ["", "![reliability](reliability.png)", "", "![sources](loso_sources.png)", "",
+              "![threshold](threshold.png)", ""]  # fmt: skip
     return "\n".join(lines)
 
 
 def main() -> None:
-    clf = GestureClassifier.load()
     data = full_dataset(data_root())
-    _, test_idx = stratified_split(data, TEST_FRACTION, SEED)
-    test = data.subset(test_idx)
-    metrics: dict[str, Any] = {"model": "gesture_mlp.onnx", "variant": clf.metadata["variant"]}
-    metrics["test"] = scores(clf, test)
-    metrics["by_source"] = {
-        str(s): scores(clf, test.subset(np.flatnonzero(test.sources == s)))
-        for s in sorted(set(test.sources.tolist()))
-    }
-    hagrid = load_photo_cache(source="hagrid")
-    metrics["hagrid"] = scores(clf, hagrid)
-    pred, probs = predictions(clf, hagrid)
-    metrics["hagrid_rows"] = [
-        {"file": Path(str(g)).name, "true": CLASSES[int(t)].value, "pred": CLASSES[int(p)].value,
-         "confidence": float(probs[i].max())}
-        for i, (g, t, p) in enumerate(zip(hagrid.groups, hagrid.labels, pred, strict=True))
-    ]  # fmt: skip
+    loso = loso_figures(data)
+    shipped = shipped_scores(data)
+    split_path = REPORT_DIR / "random_split.json"
+    split = json.loads(split_path.read_text()) if split_path.is_file() else {}
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    (REPORT_DIR / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
-    (REPORT_DIR / "report.md").write_text(markdown(metrics))
-    plot_confusion(np.array(metrics["test"]["confusion"]), REPORT_DIR / "confusion_matrix.png")
-    history = json.loads((REPORT_DIR / "training_history.json").read_text())
-    plot_curves(history, REPORT_DIR / "accuracy_curves.png")
-    t = metrics["test"]
-    for key in GOALS:
-        ok = t[key] >= GOALS[key]
-        print(f"{key}: {pct(t[key])} (goal {pct(GOALS[key])}) {'MET' if ok else 'NOT MET'}")
-    print(f"accepted_and_correct: {pct(t['accepted_and_correct'])}; report in {REPORT_DIR}")
+    (REPORT_DIR / "loso.json").write_text(json.dumps(loso, indent=1) + "\n")
+    (REPORT_DIR / "metrics.json").write_text(json.dumps(shipped, indent=1) + "\n")
+    (REPORT_DIR / "report.md").write_text(markdown(loso, shipped, split))
+    variants = loso["variants"]
+    if DEFAULT in variants:
+        plot_reliability(variants[DEFAULT], REPORT_DIR / "reliability.png")
+        plot_threshold(variants[DEFAULT], REPORT_DIR / "threshold.png")
+        plot_sources(variants, REPORT_DIR / "loso_sources.png")
+    print("\n".join(loso_table(variants)))
+    if DEFAULT in variants:
+        s = variants[DEFAULT]["calibrated"]["summary"]
+        checks = {
+            "accuracy": s["accuracy"]["mean"],
+            "worst_accuracy": s["accuracy"]["worst"],
+            "rejected": s["rejected"]["mean"],
+            "accepted": s["accepted"]["mean"],
+        }
+        for k, v in checks.items():
+            print(f"{DEFAULT} {k}: {pct(v)} (target {pct(GOALS[k])}) "
+                  f"{'MET' if v >= GOALS[k] else 'NOT MET'}")  # fmt: skip
+        if "enrolment" in variants[DEFAULT]:
+            e = variants[DEFAULT]["enrolment"]["summary"]
+            print(f"enrolment ({e['persons']} persons): accuracy "
+                  f"{pct(e['base_accuracy_mean'])} -> {pct(e['enrolled_accuracy_mean'])}, "
+                  f"None rejected {pct(e['base_rejected_mean'])} -> "
+                  f"{pct(e['enrolled_rejected_mean'])}")  # fmt: skip
+    for v, s in shipped.items():
+        h = s["hagrid"]
+        print(f"HaGRID, shipped {v}: accuracy {pct(h.get('accuracy'))}, accepted "
+              f"{pct(h.get('accepted'))}, None rejected {pct(h.get('rejected'))}")  # fmt: skip
+    print(f"report in {REPORT_DIR}")
 
 
 if __name__ == "__main__":
