@@ -11,7 +11,7 @@ export UV_LINK_MODE ?= copy
 TORCH_WHEELS ?= /opt/wheels
 
 .PHONY: install demo test test-deps test-unit test-integration test-slim lint fmt typecheck \
-        bench train-gesture hand-model schemas clean
+        bench train-gesture loso-gesture gesture-torch hand-model schemas clean
 
 ## install: every package of the workspace in .venv, plus the hand-landmark model bundle
 install:
@@ -73,12 +73,24 @@ schemas:
 bench:
 	$(RUN) hyperpalm bench
 
-## train-gesture: retrain the gesture MLP and rewrite its report (torch, CPU build, training only)
+## train-gesture: fetch and verify the gesture data (from $$HYPERPALM_DATA), retrain both gesture
+## models and rewrite the report (torch, CPU build, training only)
 # torch goes to build/torch, outside the venv, so that `uv sync` never removes it.
-train-gesture:
+GESTURE_DATA := build/gesture-data
+train-gesture: gesture-torch
+	$(RUN) hyperpalm data fetch --dest $(GESTURE_DATA)
+	HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train
+	HYPERPALM_DATA=$(GESTURE_DATA) $(RUN) python -m hyperpalm_gesture.training.report
+
+## loso-gesture: leave-one-source-out for the paper model and the default (slow: ~10 min each)
+loso-gesture: gesture-torch
+	$(RUN) hyperpalm data fetch --dest $(GESTURE_DATA)
+	for c in paper default; do \
+	  HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch nice -n 10 $(RUN) python -m hyperpalm_gesture.training.loso --config $$c || exit 1; done
+	HYPERPALM_DATA=$(GESTURE_DATA) $(RUN) python -m hyperpalm_gesture.training.report
+
+gesture-torch:
 	$(UV) pip install --quiet --target build/torch --find-links $(TORCH_WHEELS) 'torch==2.13.0'
-	PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train
-	$(RUN) python -m hyperpalm_gesture.training.report
 
 clean:
 	rm -rf $(VENV) .mypy_cache .ruff_cache .pytest_cache

@@ -55,6 +55,19 @@ def manifest_files(manifest: dict[str, Any]) -> list[dict[str, Any]]:
     return files
 
 
+def beside_repo() -> Path:
+    """``<repo>/../shared/data``: where the project's data folder sits next to a clone."""
+    return Path(__file__).resolve().parents[3].parent / "shared" / "data"
+
+
+def default_source() -> str | None:
+    """``$HYPERPALM_DATA``, else the shared data folder beside the clone if there is one."""
+    env = os.environ.get("HYPERPALM_DATA")
+    if env:
+        return env
+    return str(beside_repo()) if beside_repo().is_dir() else None
+
+
 def default_dest() -> Path:
     """``$XDG_DATA_HOME/hyperpalm/data`` (``~/.local/share/hyperpalm/data``)."""
     base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
@@ -128,7 +141,7 @@ def fetch(source: str, dest: Path, manifest: dict[str, Any] | None = None) -> Fe
 
 
 def cmd_fetch(args: argparse.Namespace) -> int:
-    source = args.source or os.environ.get("HYPERPALM_DATA")
+    source = args.source or default_source()
     if not source:
         print("no source: pass --from DIR_OR_URL or set HYPERPALM_DATA", file=sys.stderr)
         return 2
@@ -161,7 +174,12 @@ def add_parsers(sub: Any) -> None:
     data = sub.add_parser("data", help="fetch and verify the gesture training data")
     dsub = data.add_subparsers(dest="data_command", required=True)
     p = dsub.add_parser("fetch", help="copy or download every manifest file, verified")
-    p.add_argument("--from", dest="source", default=None, help="data folder or mirror URL")
+    p.add_argument(
+        "--from",
+        dest="source",
+        default=None,
+        help="data folder or mirror URL (default $HYPERPALM_DATA, else ../shared/data)",
+    )
     p.add_argument("--dest", default=None, help=f"default {default_dest()}")
     p.set_defaults(func=cmd_fetch)
     p = dsub.add_parser("verify", help="check a data folder against the manifest")

@@ -190,7 +190,7 @@ class Enrolment:
             steps=len(STEPS),
             label=label,
             instruction=text,
-            state=state,  # type: ignore[arg-type]
+            state=state,
             progress=progress,
             samples=n,
         )
@@ -205,7 +205,9 @@ class Enrolment:
             self.tell(i, step.label, step.instruction, "get_ready", 0.0, 0)
             last = [-1.0]
 
-            def progress(frac: float, n: int, i: int = i, step: Step = step) -> None:
+            def progress(
+                frac: float, n: int, i: int = i, step: Step = step, last: list[float] = last
+            ) -> None:
                 if frac - last[0] >= 0.1 or frac >= 1.0:
                     last[0] = frac
                     self.tell(i, step.label, step.instruction, "recording", frac, n)

@@ -117,6 +117,7 @@ def test_cli_fetch_and_verify(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     (tmp_path / "dest/README.md").unlink()
     assert cli.main(["data", "verify", str(tmp_path / "dest")]) == 1
     monkeypatch.delenv("HYPERPALM_DATA")
+    monkeypatch.setattr(df, "beside_repo", lambda: tmp_path / "nowhere")
     assert cli.main(["data", "fetch", "--dest", str(tmp_path / "d2")]) == 2  # no source
 
 

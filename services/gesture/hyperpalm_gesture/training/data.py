@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.data_fetch import default_dest, load_manifest
+from hyperpalm_gesture.data_fetch import beside_repo, default_dest, load_manifest
 from hyperpalm_schemas.hand import GESTURES, GestureLabel
 
 CLASSES: tuple[GestureLabel, ...] = (*GESTURES, GestureLabel.NONE)
@@ -53,8 +53,7 @@ def data_root() -> Path:
     env = os.environ.get("HYPERPALM_DATA")
     if env:
         return Path(env)
-    beside = Path(__file__).resolve().parents[4].parent / "shared" / "data"
-    return beside if beside.is_dir() else default_dest()
+    return beside_repo() if beside_repo().is_dir() else default_dest()
 
 
 @dataclass

@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hyperpalm_gesture.profile import augmented_samples, fit_head
-from hyperpalm_gesture.training.configs import CONFIGS
+from hyperpalm_gesture.training.configs import CONFIGS, DEFAULT
 from hyperpalm_gesture.training.data import CLASSES, Dataset, data_root, full_dataset
 from hyperpalm_gesture.training.metrics import METRICS, source_scores
 from hyperpalm_gesture.training.mlp import (
@@ -148,20 +148,21 @@ def main(argv: list[str] | None = None) -> None:
     import torch
 
     parser = argparse.ArgumentParser(description="leave-one-source-out run of one config")
-    parser.add_argument("--config", choices=sorted(CONFIGS), required=True)
+    parser.add_argument("--config", choices=[*sorted(CONFIGS), "default"], required=True)
     parser.add_argument("--threshold", type=float, default=0.85)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     data = full_dataset(data_root())
-    cfg = CONFIGS[args.config]
+    name = DEFAULT if args.config == "default" else args.config
+    cfg = CONFIGS[name]
     t0 = time.perf_counter()
     logits, adapted, enrol_rows = run(data, cfg)
     BUILD.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(
-        logits_path(args.config), logits=logits, adapted=adapted, enrol_rows=enrol_rows
+        logits_path(name), logits=logits, adapted=adapted, enrol_rows=enrol_rows
     )
     result = score(logits, data, args.threshold)
-    print(json.dumps({"config": args.config, **result["summary"]}, indent=1))
+    print(json.dumps({"config": name, **result["summary"]}, indent=1))
     print(f"{time.perf_counter() - t0:.0f} s")
 
 
