@@ -11,6 +11,7 @@ a plain 62x256x128x6 matrix product in numpy, so the ratio says what onnxruntime
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import statistics
 import time
@@ -73,11 +74,13 @@ def main() -> None:
     args = parser.parse_args()
     print(f"cpu cores: {os.cpu_count()}, frames per case: {args.frames}")
     clf = GestureClassifier.load()
+    print(f"model: {clf.model_path.name} ({clf.metadata['variant']}, {clf.num_features} features)")
     hands = load_photo_cache().points
     one = hands[0]
-    feat = features(one)[None, :]
+    feat = clf.features(one)[None, :]
     rng = np.random.default_rng(0)
-    layers = [rng.normal(size=s).astype(np.float32) for s in ((62, 256), (256, 128), (128, 6))]
+    sizes = [clf.num_features, *clf.metadata["config"]["hidden"], 6]
+    layers = [rng.normal(size=s).astype(np.float32) for s in itertools.pairwise(sizes)]
 
     def numpy_mlp() -> object:
         h = feat
@@ -87,7 +90,8 @@ def main() -> None:
 
     n = args.frames * 10
     timed(lambda: clf.predict(one), 50)  # warm up
-    summary("features (one hand)", timed(lambda: features(one), n))
+    summary(f"features {clf.feature_set} (one hand)", timed(lambda: clf.features(one), n))
+    summary("features paper (one hand)", timed(lambda: features(one), n))
     base = timed(numpy_mlp, n)
     onnx = timed(lambda: clf.probabilities(feat), n)
     summary("baseline: numpy MLP matmuls (one hand)", base)
@@ -95,7 +99,7 @@ def main() -> None:
     summary("classifier: predict() incl. features", timed(lambda: clf.predict(one), n))
     print(f"onnxruntime / numpy-baseline latency ratio: "
           f"{statistics.median(onnx) / statistics.median(base):.2f}")  # fmt: skip
-    batch = features(hands)
+    batch = clf.features(hands)
     t = timed(lambda: clf.probabilities(batch), 20)
     print(f"classifier batch of {len(batch)}: {len(batch) / statistics.median(t):,.0f} hands/s")
 

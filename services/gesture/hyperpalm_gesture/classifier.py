@@ -23,7 +23,7 @@ from hyperpalm_schemas.hand import GestureLabel
 MODEL_DIR = Path(__file__).resolve().parent / "models"
 DEFAULT_MODEL = MODEL_DIR / "gesture_mlp.onnx"
 MODELS = {"default": DEFAULT_MODEL, "paper": MODEL_DIR / "gesture_mlp_paper.onnx"}
-DEFAULT_THRESHOLD = 0.85
+DEFAULT_THRESHOLD = 0.80  # chosen on leave-one-source-out (MODEL_CARD.md, "Threshold")
 
 
 class ProfileMismatchError(ValueError):

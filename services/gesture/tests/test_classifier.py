@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hyperpalm_gesture import GestureClassifier
+from hyperpalm_gesture.classifier import DEFAULT_THRESHOLD
 from hyperpalm_gesture.training.data import CLASSES, NONE, load_photo_cache
 from hyperpalm_schemas.hand import GestureLabel as G
 
@@ -68,7 +70,7 @@ def test_default_load_and_metadata() -> None:
     paper = GestureClassifier.load(variant="paper")
     assert paper.feature_set == "paper" and paper.num_features == 62
     assert paper.metadata["config"]["hidden"] == [256, 128]
-    assert clf.classes == CLASSES and clf.threshold == 0.85
+    assert clf.classes == CLASSES and clf.threshold == DEFAULT_THRESHOLD
     assert clf.metadata["temperature"] > 0
     w, b = clf.base_head()
     emb = clf.embedding(clf.features(load_photo_cache(source="hagrid").points))
@@ -93,3 +95,17 @@ def test_bad_inputs(clf: GestureClassifier) -> None:
     assert clf.predict(np.zeros((21, 2))).label == G.NONE  # no extent, no hand shape
     assert clf.predict(np.full((21, 2), np.nan)).label == G.NONE
     assert CLASSES.index(G.NONE) == NONE
+
+
+def test_shipped_choices_are_the_leave_one_source_out_ones() -> None:
+    """The default variant and threshold are the ones the LOSO figures chose, and the model
+    card and README carry those figures."""
+    from hyperpalm_gesture.training import report
+    from hyperpalm_gesture.training.configs import DEFAULT
+
+    loso = json.loads((report.REPORT_DIR / "loso.json").read_text())["variants"]
+    assert report.choose_threshold(loso[DEFAULT]["threshold_sweep"]) == DEFAULT_THRESHOLD
+    assert GestureClassifier.load().metadata["variant"] == DEFAULT
+    table = report.headline(loso)
+    for doc in report.DOCS:
+        assert table in doc.read_text(), doc.name

@@ -59,7 +59,7 @@ def test_publishes_gestures_of_real_photos(service: GestureService) -> None:
         gestures = bus.messages(keys.GESTURE)
         last = gestures[-1]
         assert last.raw_label == expected and last.label == expected, name
-        assert last.hand_present and last.confidence >= 0.85
+        assert last.hand_present and last.confidence >= 0.80
         assert last.header.origin_stamp_ns == seq * 33_000_000 + 7
         assert last.frame_seq == seq and last.processing_ms > 0
     landmarks = bus.messages(keys.LANDMARKS)

@@ -81,11 +81,17 @@ def vary_fingers(p: Array, rng: np.random.Generator, sigma: float) -> Array:
     return out
 
 
-def tilt(p: Array, rng: np.random.Generator, max_deg: float) -> Array:
-    """Rotate about a random axis in the image plane by up to ``max_deg``; drop z after."""
+def tilt(
+    p: Array, rng: np.random.Generator, max_deg: float, exact_deg: float | None = None
+) -> Array:
+    """Rotate about a random axis in the image plane by up to ``max_deg`` (or by exactly
+    ``exact_deg``, either way round); keeps z, which ``place`` drops."""
     n = len(p)
     phi = rng.uniform(0.0, np.pi, n)
-    angle = np.deg2rad(rng.uniform(-max_deg, max_deg, n))
+    if exact_deg is None:
+        angle = np.deg2rad(rng.uniform(-max_deg, max_deg, n))
+    else:
+        angle = np.deg2rad(exact_deg) * np.where(rng.random(n) < 0.5, -1.0, 1.0)
     ax = np.stack([np.cos(phi), np.sin(phi), np.zeros(n)], axis=-1)
     c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
     k = np.zeros((n, 3, 3))

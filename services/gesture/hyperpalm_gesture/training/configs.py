@@ -21,8 +21,6 @@ CONFIGS: dict[str, dict[str, Any]] = {
     c["name"]: c
     for c in (
         variant("paper"),
-        variant("paper_3d", **THREE_D),
-        variant("paper_small", **SMALL),
         variant("v2_2d", features="v2", **SMALL),
         variant("v2_3d", features="v2", **THREE_D, **SMALL),
         variant("v2_3d_bal", features="v2", source_balance=0.5, **THREE_D, **SMALL),

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from hyperpalm_gesture.classifier import DEFAULT_THRESHOLD
 from hyperpalm_gesture.profile import augmented_samples, fit_head
 from hyperpalm_gesture.training.configs import CONFIGS, DEFAULT
 from hyperpalm_gesture.training.data import CLASSES, Dataset, data_root, full_dataset
@@ -149,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
 
     parser = argparse.ArgumentParser(description="leave-one-source-out run of one config")
     parser.add_argument("--config", choices=[*sorted(CONFIGS), "default"], required=True)
-    parser.add_argument("--threshold", type=float, default=0.85)
+    parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     data = full_dataset(data_root())
@@ -158,9 +159,7 @@ def main(argv: list[str] | None = None) -> None:
     t0 = time.perf_counter()
     logits, adapted, enrol_rows = run(data, cfg)
     BUILD.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(
-        logits_path(name), logits=logits, adapted=adapted, enrol_rows=enrol_rows
-    )
+    np.savez_compressed(logits_path(name), logits=logits, adapted=adapted, enrol_rows=enrol_rows)
     result = score(logits, data, args.threshold)
     print(json.dumps({"config": name, **result["summary"]}, indent=1))
     print(f"{time.perf_counter() - t0:.0f} s")

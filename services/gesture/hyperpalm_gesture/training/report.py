@@ -25,10 +25,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hyperpalm_gesture.classifier import MODELS, GestureClassifier
+from hyperpalm_gesture.classifier import DEFAULT_THRESHOLD, MODELS, GestureClassifier
 from hyperpalm_gesture.training.configs import CONFIGS, DEFAULT
 from hyperpalm_gesture.training.data import (
     CLASSES,
+    NONE,
     Dataset,
     data_root,
     full_dataset,
@@ -72,6 +73,24 @@ def reliability(probs: npt.NDArray[np.float64], labels: npt.NDArray[np.int64]) -
             )
     ece = sum(r["n"] * abs(r["confidence"] - r["accuracy"]) for r in rows) / len(labels)
     return {"bins": rows, "ece": float(ece)}
+
+
+def choose_threshold(sweep: dict[str, dict[str, float]]) -> float:
+    """The highest threshold whose mean acceptance of true gestures meets the target: as
+    many unsure frames turned into None as the acceptance target allows."""
+    ok = [float(t) for t, v in sweep.items() if v["accepted"] >= GOALS["accepted"]]
+    return max(ok) if ok else min(float(t) for t in sweep)
+
+
+def confusion(
+    probs: npt.NDArray[np.float64], labels: npt.NDArray[np.int64], threshold: float
+) -> list[list[int]]:
+    """Pooled 6 x 6 counts, true row, predicted column (threshold applied)."""
+    top = probs.argmax(1)
+    pred = np.where(probs.max(1) >= threshold, top, NONE)
+    cm = np.zeros((len(CLASSES), len(CLASSES)), dtype=np.int64)
+    np.add.at(cm, (labels, pred), 1)
+    return [[int(v) for v in row] for row in cm.tolist()]
 
 
 def threshold_sweep(probs: npt.NDArray[np.float64], data: Dataset) -> dict[str, dict[str, float]]:
@@ -122,15 +141,16 @@ def loso_figures(data: Dataset) -> dict[str, Any]:
             logits = z["logits"]
             entry: dict[str, Any] = {
                 "config": CONFIGS[name],
-                "calibrated": score(logits, data, 0.85),
-                "uncalibrated": score(logits, data, 0.85, calibrate=False)["summary"],
+                "calibrated": score(logits, data, DEFAULT_THRESHOLD),
+                "uncalibrated": score(logits, data, DEFAULT_THRESHOLD, calibrate=False)["summary"],
             }
             probs = calibrated(logits, data)
+            entry["confusion"] = confusion(probs, data.labels, DEFAULT_THRESHOLD)
             entry["threshold_sweep"] = threshold_sweep(probs, data)
             entry["reliability"] = reliability(probs, data.labels)
             entry["reliability_uncalibrated"] = reliability(softmax(logits), data.labels)
             if "adapted" in z.files and np.isfinite(z["adapted"]).any():
-                entry["enrolment"] = enrolment(z, data, 0.85)
+                entry["enrolment"] = enrolment(z, data, DEFAULT_THRESHOLD)
         out["variants"][name] = entry
     return out
 
@@ -177,7 +197,7 @@ def plot_reliability(entry: dict[str, Any], path: Path) -> None:
             marker="o",
             label=f"{name} (ECE {100 * entry[key]['ece']:.1f} %)",
         )
-    ax.axvline(0.85, color="red", lw=0.8, ls=":")
+    ax.axvline(DEFAULT_THRESHOLD, color="red", lw=0.8, ls=":")
     ax.set_xlabel("confidence (top probability)")
     ax.set_ylabel("share right (6 classes, None included)")
     ax.set_title("Reliability, leave-one-source-out")
@@ -275,10 +295,32 @@ def markdown(loso: dict[str, Any], shipped: dict[str, Any], split: dict[str, Any
         "",
         "Each of the 43 sources is scored by a model trained on the other 42; the "
         "temperature applied to a source is fitted on the other sources' out-of-source "
-        "logits; threshold 0.85. Mean and worst are over sources.",
+        f"logits; threshold {DEFAULT_THRESHOLD:.2f}. Mean and worst are over sources.",
         "",
     ]
     lines += [*loso_table(variants), ""]
+    lines += [
+        "### Per class, pooled over held-out sources (accepted and right; None: rejected)",
+        "",
+        "| variant | " + " | ".join(c.value for c in CLASSES) + " |",
+        "|---" * (1 + len(CLASSES)) + "|",
+    ]
+    for name, v in variants.items():
+        if "confusion" in v:
+            cm = np.array(v["confusion"])
+            rec = [cm[k, k] / max(1, cm[k].sum()) for k in range(len(CLASSES))]
+            lines.append(f"| `{name}` | " + " | ".join(pct(r) for r in rec) + " |")
+    lines.append("")
+    if d and "confusion" in d:
+        lines += [
+            f"Pooled confusion of `{DEFAULT}` (rows true, columns predicted):",
+            "",
+            "| | " + " | ".join(c.value for c in CLASSES) + " |",
+            "|---" * (1 + len(CLASSES)) + "|",
+        ]
+        for k, row in enumerate(d["confusion"]):
+            lines.append(f"| {CLASSES[k].value} | " + " | ".join(str(x) for x in row) + " |")
+        lines.append("")
     if d:
         lines += [
             f"### `{DEFAULT}` per source",
@@ -354,6 +396,26 @@ def markdown(loso: dict[str, Any], shipped: dict[str, Any], split: dict[str, Any
             f"| `{name}` | {pct(s.get('accuracy'))} | {pct(s.get('accepted'))} | "
             f"{pct(s.get('rejected'))} |"
         )
+    tilt_path = REPORT_DIR / "tilt.json"
+    if tilt_path.is_file():
+        tilt = json.loads(tilt_path.read_text())
+        lines += [
+            "",
+            "## Turned out of the image plane (photos held out, `tilt_eval.py`)",
+            "",
+            "Trained without the Sign-Language-Digits photos; their landmarks (with "
+            "MediaPipe z) turned by the angle about a random in-plane axis; no "
+            "temperature. Accepted and right / None rejected:",
+            "",
+            "| variant | " + " | ".join(f"{a} deg" for a in next(iter(tilt.values()))) + " |",
+            "|---" * (1 + len(next(iter(tilt.values())))) + "|",
+        ]
+        for name, rows in tilt.items():
+            cells = " | ".join(
+                f"{pct(r.get('accepted_correct'))} / {pct(r.get('rejected'))}"
+                for r in rows.values()
+            )
+            lines.append(f"| `{name}` | {cells} |")
     lines += [
         "",
         "## HaGRID photos (another camera and people, never trained on)",
@@ -378,12 +440,46 @@ def markdown(loso: dict[str, Any], shipped: dict[str, Any], split: dict[str, Any
     return "\n".join(lines)
 
 
+BEGIN, END = "<!-- loso:begin -->", "<!-- loso:end -->"
+DOCS = (REPORT_DIR.parent / "MODEL_CARD.md", REPORT_DIR.parent / "README.md")
+
+
+def headline(variants: dict[str, Any]) -> str:
+    """The LOSO table the model card and the README carry (between the markers)."""
+    shown = {n: variants[n] for n in ("paper", DEFAULT) if n in variants}
+    lines = [*loso_table(shown), ""]
+    if DEFAULT in variants:
+        s = variants[DEFAULT]["calibrated"]["summary"]
+        goals = [
+            ("accuracy, mean over sources", s["accuracy"]["mean"], GOALS["accuracy"]),
+            ("accuracy, worst source", s["accuracy"]["worst"], GOALS["worst_accuracy"]),
+            ("None rejected, mean", s["rejected"]["mean"], GOALS["rejected"]),
+            ("true gestures accepted, mean", s["accepted"]["mean"], GOALS["accepted"]),
+        ]
+        lines += [f"Targets for `{DEFAULT}` (the shipped default):", ""]
+        lines += ["| figure | reached | target | |", "|---|---|---|---|"]
+        for name, v, goal in goals:
+            lines.append(
+                f"| {name} | {pct(v)} | >= {pct(goal)} | {'met' if v >= goal else 'NOT met'} |"
+            )
+    return "\n".join(lines)
+
+
+def update_docs(text: str) -> None:
+    for path in DOCS:
+        doc = path.read_text()
+        if BEGIN in doc and END in doc:
+            head, rest = doc.split(BEGIN, 1)
+            path.write_text(f"{head}{BEGIN}\n{text}\n{END}{rest.split(END, 1)[1]}")
+
+
 def main() -> None:
     data = full_dataset(data_root())
     loso = loso_figures(data)
     shipped = shipped_scores(data)
-    split_path = REPORT_DIR / "random_split.json"
-    split = json.loads(split_path.read_text()) if split_path.is_file() else {}
+    split: dict[str, Any] = {}
+    for path in sorted(REPORT_DIR.glob("random_split_*.json")):
+        split.update(json.loads(path.read_text()))
     REPORT_DIR.mkdir(parents=True, exist_ok=True)
     (REPORT_DIR / "loso.json").write_text(json.dumps(loso, indent=1) + "\n")
     (REPORT_DIR / "metrics.json").write_text(json.dumps(shipped, indent=1) + "\n")
@@ -394,6 +490,7 @@ def main() -> None:
         plot_threshold(variants[DEFAULT], REPORT_DIR / "threshold.png")
         plot_sources(variants, REPORT_DIR / "loso_sources.png")
     print("\n".join(loso_table(variants)))
+    update_docs(headline(variants))
     if DEFAULT in variants:
         s = variants[DEFAULT]["calibrated"]["summary"]
         checks = {
@@ -407,6 +504,8 @@ def main() -> None:
                 f"{DEFAULT} {k}: {pct(v)} (target {pct(GOALS[k])}) "
                 f"{'MET' if v >= GOALS[k] else 'NOT MET'}"
             )
+        chosen = choose_threshold(variants[DEFAULT]["threshold_sweep"])
+        print(f"threshold chosen on LOSO: {chosen:.2f} (shipped {DEFAULT_THRESHOLD:.2f})")
         if "enrolment" in variants[DEFAULT]:
             e = variants[DEFAULT]["enrolment"]["summary"]
             print(

@@ -10,7 +10,7 @@ For each of ``paper`` (the paper's 62-256-128 MLP) and the default variant
 2. the model is trained on every row of every source, the temperature folded into its last
    layer, and it is written to ``hyperpalm_gesture/models`` with its metadata;
 3. the same recipe is trained on a 75 % random split and scored on the other 25 %
-   (``reports/random_split.json``), the secondary figure.
+   (``reports/random_split_<variant>.json``), the secondary figure.
 
 Fixed seed and one thread: the same command writes the same bytes on the same machine.
 """
@@ -114,8 +114,6 @@ def main(argv: list[str] | None = None) -> None:
 
     data = full_dataset(data_root())
     print(f"{len(data)} rows from {len(set(data.sources.tolist()))} sources")
-    split_path = REPORT_DIR / "random_split.json"
-    split = json.loads(split_path.read_text()) if split_path.is_file() else {}
     for variant, cfg in (("default", CONFIGS[DEFAULT]), ("paper", CONFIGS["paper"])):
         if args.only and variant != args.only:
             continue
@@ -124,12 +122,12 @@ def main(argv: list[str] | None = None) -> None:
         model = with_temperature(train(data, cfg, args.seed), t)
         export_layers(model.layers, MODELS[variant], metadata(model, cfg, t, len(data), args.seed))
         if not args.no_split:
-            split[cfg["name"]] = random_split_scores(data, cfg, args.seed, t)
+            split = random_split_scores(data, cfg, args.seed, t)
+            REPORT_DIR.mkdir(parents=True, exist_ok=True)
+            path = REPORT_DIR / f"random_split_{variant}.json"
+            path.write_text(json.dumps({cfg["name"]: split}, indent=1) + "\n")
         print(f"{variant} ({cfg['name']}): temperature {t:.3f}, "
               f"{time.perf_counter() - t0:.0f} s -> {MODELS[variant]}")  # fmt: skip
-    REPORT_DIR.mkdir(parents=True, exist_ok=True)
-    if split:
-        split_path.write_text(json.dumps(split, indent=1) + "\n")
 
 
 if __name__ == "__main__":
