@@ -79,7 +79,7 @@ bench:
 GESTURE_DATA := build/gesture-data
 train-gesture: gesture-torch
 	$(RUN) hyperpalm data fetch --dest $(GESTURE_DATA)
-	HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train
+	HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train --temperature-from-loso
 	HYPERPALM_DATA=$(GESTURE_DATA) $(RUN) python -m hyperpalm_gesture.training.report
 
 ## loso-gesture: leave-one-source-out for the paper model and the default (slow: ~10 min each)

@@ -26,9 +26,9 @@ from hyperpalm_gesture.training.configs import CONFIGS, DEFAULT
 from hyperpalm_gesture.training.data import CLASSES, Dataset, data_root, full_dataset
 from hyperpalm_gesture.training.metrics import METRICS, source_scores
 from hyperpalm_gesture.training.mlp import (
+    TEMPERATURES,
     TrainedMLP,
     augmented_pool,
-    fit_temperature,
     softmax,
     train,
 )
@@ -99,10 +99,20 @@ def run(
 def nested_temperatures(
     logits: npt.NDArray[np.float64], labels: npt.NDArray[np.int64], sources: npt.NDArray[np.str_]
 ) -> dict[str, float]:
-    """Per source, the temperature fitted on every other source's out-of-source logits."""
+    """Per source, the temperature fitted on every other source's out-of-source logits.
+
+    The negative log-likelihood of each source at each temperature of ``TEMPERATURES`` is
+    summed once; a source's temperature minimises the sum over the others."""
+    names = sorted(set(sources.tolist()))
+    nll = np.zeros((len(names), len(TEMPERATURES)))
+    for j, t in enumerate(TEMPERATURES):
+        p = softmax(logits / t)
+        row_nll = -np.log(np.maximum(p[np.arange(len(labels)), labels], 1e-12))
+        for i, name in enumerate(names):
+            nll[i, j] = row_nll[sources == name].sum()
+    total = nll.sum(axis=0)
     return {
-        str(s): fit_temperature(logits[sources != s], labels[sources != s])
-        for s in sorted(set(sources.tolist()))
+        name: float(TEMPERATURES[int(np.argmin(total - nll[i]))]) for i, name in enumerate(names)
     }
 
 
@@ -111,9 +121,12 @@ def score(
     data: Dataset,
     threshold: float,
     calibrate: bool = True,
+    temps: dict[str, float] | None = None,
 ) -> dict[str, Any]:
-    """Per-source figures, then mean, worst (and which source) and pooled for each metric."""
-    temps = nested_temperatures(logits, data.labels, data.sources) if calibrate else {}
+    """Per-source figures, then mean, worst (and which source) and pooled for each metric
+    (``temps``: the nested temperatures, if already fitted)."""
+    if temps is None:
+        temps = nested_temperatures(logits, data.labels, data.sources) if calibrate else {}
     probs = np.zeros_like(logits)
     per: dict[str, Any] = {}
     for s in sorted(set(data.sources.tolist())):

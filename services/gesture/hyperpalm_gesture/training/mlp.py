@@ -153,17 +153,18 @@ def train(
     return TrainedMLP(fold_layers(model), dict(cfg))
 
 
+TEMPERATURES = np.exp(np.linspace(np.log(0.25), np.log(8.0), 121))  # steps of 2.9 %
+
+
 def fit_temperature(logits: npt.NDArray[np.float64], labels: npt.NDArray[np.int64]) -> float:
-    """The softmax temperature that minimises the negative log-likelihood (grid, then refine)."""
+    """The softmax temperature of ``TEMPERATURES`` that minimises the negative
+    log-likelihood of the labels."""
 
     def nll(t: float) -> float:
         p = softmax(logits / t)
         return float(-np.log(np.maximum(p[np.arange(len(labels)), labels], 1e-12)).mean())
 
-    grid = np.exp(np.linspace(np.log(0.25), np.log(8.0), 61))
-    best = float(min(grid, key=nll))
-    fine = best * np.exp(np.linspace(-0.06, 0.06, 25))
-    return float(min(fine, key=nll))
+    return float(min(TEMPERATURES, key=nll))
 
 
 def open_set(

@@ -49,8 +49,9 @@ def pct(v: float | None) -> str:
     return "n/a" if v is None else f"{100 * v:.1f} %"
 
 
-def calibrated(logits: npt.NDArray[np.float64], data: Dataset) -> npt.NDArray[np.float64]:
-    temps = nested_temperatures(logits, data.labels, data.sources)
+def calibrated(
+    logits: npt.NDArray[np.float64], data: Dataset, temps: dict[str, float]
+) -> npt.NDArray[np.float64]:
     t = np.array([temps[str(s)] for s in data.sources])
     return softmax(logits / t[:, None])
 
@@ -139,12 +140,13 @@ def loso_figures(data: Dataset) -> dict[str, Any]:
             continue
         with np.load(path) as z:
             logits = z["logits"]
+            temps = nested_temperatures(logits, data.labels, data.sources)
             entry: dict[str, Any] = {
                 "config": CONFIGS[name],
-                "calibrated": score(logits, data, DEFAULT_THRESHOLD),
+                "calibrated": score(logits, data, DEFAULT_THRESHOLD, temps=temps),
                 "uncalibrated": score(logits, data, DEFAULT_THRESHOLD, calibrate=False)["summary"],
             }
-            probs = calibrated(logits, data)
+            probs = calibrated(logits, data, temps)
             entry["confusion"] = confusion(probs, data.labels, DEFAULT_THRESHOLD)
             entry["threshold_sweep"] = threshold_sweep(probs, data)
             entry["reliability"] = reliability(probs, data.labels)
@@ -217,21 +219,23 @@ def plot_sources(variants: dict[str, Any], path: Path) -> None:
     shown = [n for n in ("paper", DEFAULT) if n in variants]
     per0 = variants[shown[-1]]["calibrated"]["per_source"]
     names = sorted(per0, key=lambda s: per0[s].get("accuracy", per0[s].get("rejected", 1)))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 9), sharey=True)
-    for ax, key, title in (
+    fig, axes = plt.subplots(1, 3, figsize=(15, 9), sharey=True)
+    panels = (
         (axes[0], "accuracy", "accuracy, 5 gestures"),
-        (axes[1], "rejected", "None rejected"),
-    ):
+        (axes[1], "accepted", "true gestures accepted"),
+        (axes[2], "rejected", "None rejected"),
+    )
+    for ax, key, title in panels:
         y = np.arange(len(names))
         for i, n in enumerate(shown):
             per = variants[n]["calibrated"]["per_source"]
             vals = [per[s].get(key, np.nan) for s in names]
             ax.barh(y + 0.4 * i, vals, height=0.4, label=n)
         ax.set_yticks(y + 0.2, [s.split("/")[0][:22] for s in names], fontsize=7)
-        ax.set_xlim(0.5, 1.0)
+        ax.set_xlim(0.4, 1.0)
         ax.set_title(title)
         ax.grid(axis="x", alpha=0.3)
-    axes[1].legend(loc="lower right")
+    axes[2].legend(loc="lower right")
     fig.suptitle("Leave one source out: each source scored by a model that never saw it")
     fig.tight_layout()
     fig.savefig(path, dpi=100)

@@ -6,7 +6,8 @@ For each of ``paper`` (the paper's 62-256-128 MLP) and the default variant
 (``configs.DEFAULT``, chosen by leave-one-source-out, see ``loso.py``):
 
 1. the softmax temperature is fitted on out-of-source logits: the sources are cut into
-   five folds, a model trained on four folds scores the fifth;
+   five folds, a model trained on four folds scores the fifth (or, with
+   ``--temperature-from-loso``, the 43-fold logits ``loso.py`` saved);
 2. the model is trained on every row of every source, the temperature folded into its last
    layer, and it is written to ``hyperpalm_gesture/models`` with its metadata;
 3. the same recipe is trained on a 75 % random split and scored on the other 25 %
@@ -36,6 +37,7 @@ from hyperpalm_gesture.training.data import (
     stratified_split,
 )
 from hyperpalm_gesture.training.export import export_layers
+from hyperpalm_gesture.training.loso import logits_path
 from hyperpalm_gesture.training.metrics import source_scores
 from hyperpalm_gesture.training.mlp import TrainedMLP, fit_temperature, softmax, train
 
@@ -108,6 +110,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=SEED)
     parser.add_argument("--only", choices=["default", "paper"], default=None)
     parser.add_argument("--no-split", action="store_true", help="skip the random-split score")
+    parser.add_argument(
+        "--temperature-from-loso",
+        action="store_true",
+        help="fit the temperature on build/loso/<variant>.npz (43 folds) instead of 5 folds",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(1)  # one thread: the same float sums, so the same weights
     torch.use_deterministic_algorithms(True)
@@ -118,7 +125,13 @@ def main(argv: list[str] | None = None) -> None:
         if args.only and variant != args.only:
             continue
         t0 = time.perf_counter()
-        t = fit_temperature(out_of_source_logits(data, cfg, args.seed), data.labels)
+        loso = logits_path(cfg["name"])
+        if args.temperature_from_loso and loso.is_file():
+            with np.load(loso) as z:
+                oos = z["logits"]
+        else:
+            oos = out_of_source_logits(data, cfg, args.seed)
+        t = fit_temperature(oos, data.labels)
         model = with_temperature(train(data, cfg, args.seed), t)
         export_layers(model.layers, MODELS[variant], metadata(model, cfg, t, len(data), args.seed))
         if not args.no_split:
