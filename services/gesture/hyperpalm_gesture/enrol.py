@@ -85,13 +85,18 @@ class BusFeed:
         time.sleep(self.settle_s)
         self.fifo.drain()  # what came while the operator was still forming the shape
         got: list[F64] = []
-        start = time.monotonic()
-        while (elapsed := time.monotonic() - start) < seconds:
+
+        def take() -> None:
             for msg in self.fifo.drain():
                 if msg.detected and msg.points_px is not None:
                     got.append(np.asarray(msg.points_px, dtype=np.float64))
+
+        start = time.monotonic()
+        while (elapsed := time.monotonic() - start) < seconds:
+            take()
             progress(min(1.0, elapsed / seconds), len(got))
             time.sleep(self.poll_s)
+        take()  # what arrived before the window closed
         progress(1.0, len(got))
         return got
 
