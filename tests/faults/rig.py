@@ -24,10 +24,9 @@ from typing import Any
 
 from proxy import LinkProxy
 
-from hyperpalm_runtime.launcher import BY_NAME, Launcher, port_open
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
-from hyperpalm_runtime.zenoh_bus import ZenohBus
+from hyperpalm_runtime.zenoh_bus import RECONNECT_RETRY, ZenohBus
 from hyperpalm_schemas import (
     BodyCommand,
     DecodeError,
@@ -37,6 +36,7 @@ from hyperpalm_schemas import (
     decode,
     keys,
 )
+from hyperpalm_tools.launcher import Launcher, by_name, port_open
 
 ROBOT = "hp1"
 OPERATOR_SIDE = ("camera", "gesture", "pose", "modes")
@@ -154,7 +154,7 @@ def router_file(directory: Path, name: str, listen: int, connect: list[str]) -> 
         "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
     }
     if connect:
-        conf["connect"] = {"endpoints": connect}
+        conf["connect"] = {"endpoints": connect, "retry": RECONNECT_RETRY}
     path = directory / f"{name}.json5"
     path.write_text(json.dumps(conf))
     return path
@@ -236,7 +236,7 @@ class Rig:
             path = router_file(self.dir, "robot", self.robot_port, [])
         else:
             path = router_file(self.dir, "operator", self.operator_port, [self.proxy.endpoint])
-        argv = [sys.executable, "-m", "hyperpalm_runtime", "router", "--config", str(path)]
+        argv = [sys.executable, "-m", "hyperpalm_tools", "router", "--config", str(path)]
         self.launchers[side].start(f"router_{side}", argv)
         port = self.robot_port if side == "robot" else self.operator_port
         assert wait_for(lambda: port_open("127.0.0.1", port), timeout_s=20), f"{side} router"
@@ -249,7 +249,7 @@ class Rig:
 
     def start(self, name: str) -> None:
         side = "bridge" if name == "servo_bridge" else "robot" if name in ROBOT_SIDE else "operator"
-        self.launchers[side].start_service(BY_NAME[name])
+        self.launchers[side].start_service(by_name()[name])
 
     def kill(self, name: str, sig: int = signal.SIGKILL) -> int:
         """Signal a service or router (``router_robot``); returns the wall time (ns) it was sent."""

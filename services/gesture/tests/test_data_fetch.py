@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 
 from hyperpalm_gesture import data_fetch as df
-from hyperpalm_runtime import cli
+from hyperpalm_tools import cli
 
 FILES = {
     "README.md": b"# data\n",

@@ -16,12 +16,12 @@ from hyperpalm_gesture.enrol import STEPS, BusFeed, Enrolment, PhotoFeed
 from hyperpalm_gesture.profile import Profile, fit_head, profile_path
 from hyperpalm_gesture.service import GestureService, ProfileMissingError
 from hyperpalm_gesture.settings import GestureSettings
-from hyperpalm_runtime import cli
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import Header, decode, keys
 from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import EnrolPrompt
 from hyperpalm_schemas.hand import GestureLabel as G
+from hyperpalm_tools import cli
 
 PERSON = Path(__file__).resolve().parent / "data" / "person"
 

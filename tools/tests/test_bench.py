@@ -1,0 +1,216 @@
+"""The pipeline benchmark: stage matching on a scripted recording, the runner features it
+relies on, and (integration, slow) a short real run that must report every stage."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from hyperpalm_runtime import MemoryBus
+from hyperpalm_schemas import HandLandmarks, Header, JointTargets, Message, keys
+from hyperpalm_schemas.samples import topic_examples
+from hyperpalm_tools.bench import preemption_from, steal_percent, summarise
+from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
+from hyperpalm_tools.bench_floor import floor_latencies_ms
+from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
+from hyperpalm_tools.bench_report import STAGES, backlog, frame_latencies
+
+MS = 1_000_000
+
+
+def scripted(frames: int = 60, growth_ms: float = 0.0) -> Recording:
+    """Frames every 33 ms through every stage with known delays (ms after capture)."""
+    rec = Recording()
+    t0 = 1_000_000 * MS
+    for i in range(frames):
+        o = t0 + i * 33 * MS
+        extra = int(growth_ms * i * MS)
+
+        def at(ms: float, o: int = o, extra: int = extra) -> int:
+            return o + int(ms * MS) + extra
+
+        seq = 2 * i + 1
+        rec.seen[keys.COLOR.name].append(Seen(at(2), o, o, seq))
+        if i % 10 != 9:  # every tenth frame is dropped by the gesture service
+            rec.seen[keys.LANDMARKS.name].append(Seen(0, at(25), o, i, seq, 20.0))
+            rec.seen[keys.GESTURE.name].append(Seen(0, at(26), o, i, seq, 20.5))
+            rec.seen[keys.HAND_POSE.name].append(Seen(0, at(27), o, i, seq, 1.0))
+            rec.seen[keys.BODY_COMMAND.name].append(Seen(0, at(28), o, i))
+            rec.seen[keys.BODY_COMMAND.name].append(Seen(0, at(40), o, i))  # repeated origin
+            rec.seen[keys.JOINT_TARGETS.name].append(Seen(0, at(29), o, i))
+            rec.seen[keys.JOINT_STATES.name].append(Seen(0, at(33), o, i))
+    for s in range(12):
+        for name, cpu in (("gesture", 0.5), ("gait", 0.1)):
+            rec.health[name].append(
+                HealthSample(t0 + s * 1000 * MS, cpu * s, 0.05, 0.4, 100.0, s * 100, 0.3, "")
+            )
+    return rec
+
+
+def test_stages_are_differences_of_consecutive_stages_for_the_same_frame() -> None:
+    lat = frame_latencies(scripted())
+    expect = {
+        "camera → bus": 2.0,
+        "camera → gesture": 5.0,
+        "  queued behind MediaPipe": 3.0,
+        "landmarks (MediaPipe)": 20.0,
+        "classification": 1.0,
+        "  MLP + filter": 0.5,
+        "pose": 2.0,
+        "  estimator": 1.0,
+        "modes": 1.0,  # from the later of gesture and pose, to the first command
+        "gait tick": 1.0,
+        "servo write": 4.0,
+        "end to end → joint targets": 29.0,
+        "end to end → servo write": 33.0,
+        "all but MediaPipe": 9.0,
+    }
+    assert set(expect) == {name for name, _ in STAGES}
+    for name, value in expect.items():
+        values = [v for _, v in lat[name]]
+        assert values and all(v == pytest.approx(value) for v in values), name
+
+
+def test_report_counts_drops_cpu_and_judges_goals() -> None:
+    rec = scripted()
+    start, stop = 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9
+    report = summarise(rec, start, stop, 30.0, {"router": 1.0})
+    assert report["frames"]["camera"] == 60 - 1  # the last frame came after the last landmarks
+    assert report["frames"]["dropped"] == 5
+    assert report["cpu_pct_of_one_core"]["gesture"] == pytest.approx(50.0)
+    assert report["cpu_pct_of_one_core"]["gait"] == pytest.approx(10.0)
+    assert [g["pass"] for g in report["goals"]] == [True, False, True]  # 9 ms > 5 ms overhead
+    assert not report["backlog"]["growing"]
+    text, md = render_text(report | _machine()), render_markdown(report | _machine())
+    for name, _ in STAGES:
+        assert name in text and name.strip() in md
+    assert "FAIL  all but MediaPipe" in text
+
+
+def test_growing_latency_is_a_backlog() -> None:
+    lat = frame_latencies(scripted(growth_ms=1.0))  # a frame interval more every 33 frames
+    points = lat["end to end → joint targets"]
+    assert backlog(points, span_s=2.0, frame_interval_ms=33.0)["growing"]
+    assert not backlog(frame_latencies(scripted())["end to end → joint targets"], 2.0)["growing"]
+    # The demo loop's ups and downs over 2.9 loops fit a small slope either way: not a queue.
+    wavy = [(i * 33 * MS, 25.0 - 12.0 * math.sin(2 * math.pi * i / 636)) for i in range(1818)]
+    assert backlog(wavy, span_s=60.0)["rise_over_run_ms"] > 5.0
+    assert not backlog(wavy, span_s=60.0, frame_interval_ms=33.3)["growing"]
+
+
+def test_json_safe_replaces_nan() -> None:
+    assert json_safe({"a": [float("nan"), 1.0], "b": {"c": float("inf")}}) == {
+        "a": [None, 1.0],
+        "b": {"c": None},
+    }
+
+
+def test_collector_records_headers_of_real_payloads() -> None:
+    bus = MemoryBus()
+    col = Collector(bus)
+    msgs = [m for _topic, m in topic_examples()]
+    for m in msgs:  # before start(): only heard
+        bus.put_raw(_key(m), _encode(m))
+    col.start()
+    for m in msgs:
+        bus.put_raw(_key(m), _encode(m))
+    bus.put_raw(keys.ESTOP.key("hp1"), b"junk")
+    rec = col.stop()
+    assert rec.undecodable == 1
+    heard = {name for name, items in rec.seen.items() if items} | (
+        {keys.HEALTH.name} if rec.health else set()
+    )
+    assert heard == col.heard()
+    assert keys.COLOR.name in heard and keys.DEPTH.name not in heard, "depth is never received"
+    lm = rec.seen[keys.LANDMARKS.name][0]
+    sample = next(m for m in msgs if isinstance(m, HandLandmarks))
+    assert lm.origin_ns == sample.header.origin_stamp_ns
+    assert lm.frame_seq == sample.frame_seq
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_short_bench_reports_every_stage_with_finite_numbers(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from hyperpalm_tools.bench import run_bench
+
+    # The test checks the report's shape; the interlock's rate and latency bounds would keep
+    # modes from driving at all on a loaded machine, leaving the robot stages empty.
+    monkeypatch.setenv("HYPERPALM_MODES_MIN_INPUT_HZ", "4")
+    monkeypatch.setenv("HYPERPALM_MODES_MAX_LATENCY_MS", "600")
+    # 45 s covers two loops of the 21 s demo session: the first Open may come before the
+    # robot has stood up, and the interlock then waits for the next loop's Open edge.
+    report = run_bench(duration_s=45.0, fps=30.0, warmup_s=3.0, floor_s=5.0)
+    assert not report["dead_services"], report["log"]
+    floor = report["floor"]
+    assert floor["n"] >= 100, "the relay chain delivered frames at the camera's rate"
+    # Only the shape of the numbers is checked here: how the floor compares with the pipeline
+    # depends on the machine's load, which is the benchmark's business, not a test's.
+    assert math.isfinite(floor["p99"]) and 0.0 < floor["p50"] <= floor["p99"]
+    for name, _ in STAGES:
+        d = report["stages"][name]
+        assert d["n"] > 0, name
+        assert all(math.isfinite(d[k]) for k in ("p50", "p95", "p99")), name
+    for name, pct in report["cpu_pct_of_one_core"].items():
+        assert math.isfinite(pct) and pct >= 0.0, name
+    assert report["frames"]["camera"] > 0
+    assert math.isfinite(report["backlog"]["slope_ms_per_min"])
+    assert math.isfinite(report["loop_jitter"]["gait"]["late_p99_ms"])
+    assert len(report["goals"]) == 3 and all(isinstance(g["pass"], bool) for g in report["goals"])
+    markdown = render_markdown(report)
+    assert "end to end → joint targets" in markdown and "transport floor" in markdown
+
+
+def _machine() -> dict[str, object]:
+    return {
+        "machine": {
+            "nproc": 2,
+            "cpu_model": "test",
+            "python": "3",
+            "loadavg_before": [0.0, 0.0, 0.0],
+            "loadavg_after": [0.0, 0.0, 0.0],
+        },
+        "started_utc": "now",
+    }
+
+
+def _key(m: object) -> str:
+    topic = next(t for t in keys.TOPICS if t.message is type(m))
+    return topic.key("hp1", **dict.fromkeys(topic.params, "svc"))
+
+
+def _encode(m: Message) -> bytes:
+    from hyperpalm_schemas import encode
+
+    return encode(m)
+
+
+def test_floor_counts_each_frame_once_from_its_first_joint_targets() -> None:
+    def targets(origin: int, stamp: int) -> JointTargets:
+        header = Header(source="floor-relay4", seq=1, stamp_ns=stamp, origin_stamp_ns=origin)
+        return JointTargets(header=header, positions_rad=[0.0] * 12, commander="floor")
+
+    ms = 1_000_000
+    got = floor_latencies_ms(
+        [targets(10 * ms, 16 * ms), targets(10 * ms, 26 * ms), targets(0, 30 * ms),
+         targets(40 * ms, 45 * ms)]
+    )  # fmt: skip
+    assert sorted(got) == [5.0, 6.0], "repeats and frame-less targets do not count"
+
+
+def test_the_preemption_model_comes_from_the_command_line_then_the_build_config() -> None:
+    dynamic_none = "CONFIG_PREEMPT_BUILD=y\nCONFIG_PREEMPT_NONE=y\nCONFIG_PREEMPT_DYNAMIC=y\n"
+    assert preemption_from("console=ttyS0 quiet", dynamic_none) == "none"
+    assert preemption_from("quiet preempt=full", dynamic_none) == "full"
+    assert preemption_from("", "CONFIG_PREEMPT=y\n# CONFIG_PREEMPT_NONE is not set\n") == "full"
+    assert preemption_from("", "CONFIG_PREEMPT_RT=y\nCONFIG_PREEMPT=y\n") == "rt"
+    assert preemption_from("", "") == "unknown"
+
+
+def test_steal_is_the_share_of_cpu_time_the_hypervisor_kept() -> None:
+    before = [100, 0, 50, 800, 0, 0, 0, 50]
+    after = [150, 0, 60, 900, 0, 0, 0, 80]  # 30 of 190 jiffies stolen
+    assert steal_percent(before, after) == 100.0 * 30 / 190
+    assert math.isnan(steal_percent([], after))
