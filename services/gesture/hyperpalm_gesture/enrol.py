@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -41,6 +41,7 @@ if TYPE_CHECKING:
 
 F64 = npt.NDArray[np.float64]
 Progress = Callable[[float, int], None]
+PromptState = Literal["get_ready", "recording", "fitting", "done", "failed"]
 PHOTO_SUFFIXES = {".jpg", ".jpeg", ".png", ".bmp"}
 
 
@@ -184,7 +185,9 @@ class Enrolment:
         self.bus, self.seconds, self.out = bus, seconds, out
         self.prompts: list[Any] = []
 
-    def tell(self, step: int, label: G, text: str, state: str, progress: float, n: int) -> None:
+    def tell(
+        self, step: int, label: G, text: str, state: PromptState, progress: float, n: int
+    ) -> None:
         from hyperpalm_schemas import Header, keys, now_ns
         from hyperpalm_schemas.hand import EnrolPrompt
 

@@ -79,7 +79,7 @@ def mirror(tmp_path: Path) -> Iterator[tuple[str, dict[str, Any]]]:
     handler = functools.partial(
         http.server.SimpleHTTPRequestHandler, directory=str(tmp_path / "www")
     )
-    handler.log_message = lambda *a: None  # type: ignore[attr-defined]
+    handler.log_message = lambda *a: None
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
