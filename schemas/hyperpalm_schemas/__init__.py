@@ -8,6 +8,7 @@ from hyperpalm_schemas.control import BodyCommand, ControlMode, InputSource, Mod
 from hyperpalm_schemas.hand import (
     GESTURES,
     NUM_LANDMARKS,
+    EnrolPrompt,
     Gesture,
     GestureLabel,
     HandLandmarks,
@@ -38,6 +39,7 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         CameraInfo,
         HandLandmarks,
         Gesture,
+        EnrolPrompt,
         HandPose,
         ModeState,
         BodyCommand,
@@ -72,6 +74,7 @@ __all__ = [
     "DepthFrame",
     "EStop",
     "EStopReset",
+    "EnrolPrompt",
     "Gesture",
     "GestureLabel",
     "HandLandmarks",

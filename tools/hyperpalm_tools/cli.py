@@ -11,6 +11,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
@@ -291,7 +292,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_param_parser(sub)
 
     add_bench_parser(sub)
+    add_gesture_parsers(sub)
     return parser
+
+
+def add_gesture_parsers(sub: Any) -> None:
+    """``hyperpalm data`` and ``hyperpalm enrol`` live in the gesture package (operator side
+    only: the robot side installs no gesture package, and then has neither command)."""
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("hyperpalm_gesture") is None:
+        return
+    for module in ("hyperpalm_gesture.data_fetch", "hyperpalm_gesture.enrol"):
+        importlib.import_module(module).add_parsers(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,6 +13,7 @@ MANIFEST = ServiceManifest(
         keys.COLOR,
         keys.LANDMARKS,
         keys.GESTURE,
+        keys.ENROL,
         keys.HAND_POSE,
         keys.MODE_STATE,
         keys.BODY_COMMAND,

@@ -10,5 +10,6 @@ MANIFEST = ServiceManifest(
     service="hyperpalm_gesture.service:GestureService",
     settings="hyperpalm_gesture.settings:GestureSettings",
     subscribes=(keys.COLOR,),
-    publishes=(keys.LANDMARKS, keys.GESTURE),
+    # hand/enrol comes from this package's `hyperpalm enrol` (enrol.py), not the service loop
+    publishes=(keys.LANDMARKS, keys.GESTURE, keys.ENROL),
 )
