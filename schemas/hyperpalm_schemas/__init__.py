@@ -3,7 +3,7 @@
 from hyperpalm_schemas import keys
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
-from hyperpalm_schemas.codec import DecodeError, decode, encode, peek_type
+from hyperpalm_schemas.codec import DecodeError, decode, encode, peek_type, restamp
 from hyperpalm_schemas.control import BodyCommand, ControlMode, InputSource, ModePhase, ModeState
 from hyperpalm_schemas.hand import (
     GESTURES,
@@ -89,4 +89,5 @@ __all__ = [
     "keys",
     "now_ns",
     "peek_type",
+    "restamp",
 ]

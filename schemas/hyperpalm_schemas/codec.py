@@ -142,3 +142,25 @@ def decode(payload: bytes | memoryview, expected: type[M]) -> M:
         return expected.model_validate(body)
     except (ValidationError, RecursionError) as exc:
         raise DecodeError(str(exc)[:2000]) from exc
+
+
+def restamp(payload: bytes | memoryview, shift_ns: int) -> bytes:
+    """The same message with ``header.stamp_ns`` (and ``origin_stamp_ns``, unless 0 = none)
+    moved by ``shift_ns``; the arrays are copied as they are, never decoded.
+
+    A replay uses it to make recorded traffic look live while keeping every latency.
+    """
+    header, base = _unpack(payload)
+    body = header["d"]
+    stamps = body.get("header") if isinstance(body, dict) else None
+    if not isinstance(stamps, dict) or not isinstance(stamps.get("stamp_ns"), int):
+        raise DecodeError("no header stamp to move")
+    stamps["stamp_ns"] = max(0, stamps["stamp_ns"] + shift_ns)
+    origin = stamps.get("origin_stamp_ns", 0)
+    if isinstance(origin, int) and origin > 0:
+        stamps["origin_stamp_ns"] = max(0, origin + shift_ns)
+    packed = msgpack.packb(header)
+    start = _PREFIX.size + len(packed)
+    new_base = -(-start // _ALIGN) * _ALIGN
+    arrays = memoryview(payload)[base:]
+    return b"".join((_PREFIX.pack(MAGIC, len(packed)), packed, _ZEROS[: new_base - start], arrays))

@@ -72,40 +72,135 @@ def cmd_echo(args: argparse.Namespace) -> int:
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from hyperpalm_tools.mcap_io import McapRecorder
+    from hyperpalm_tools.mcap_io import McapRecorder, RecordOptions
 
     bus = _bus()
+    options = RecordOptions(
+        raw=args.raw,
+        jpeg_quality=args.jpeg_quality,
+        depth_hz=args.depth_hz,
+        json_channels=not args.no_json,
+        foxglove=not args.no_foxglove,
+        preview_hz=args.preview_hz,
+        robot=bus.robot,
+    )
     with open(args.file, "wb") as f:
-        rec = McapRecorder(f, json_channels=not args.no_json)
-        bus.subscribe_raw(args.keys or f"{keys.ROOT}/{bus.robot}/**", rec.write)
+        rec = McapRecorder(f, options)
+        for expr in args.keys or [f"{keys.ROOT}/{bus.robot}/**"]:
+            bus.subscribe_raw(expr, rec.write)
         print(f"recording to {args.file}; Ctrl-C to stop", file=sys.stderr)
+        started = time.monotonic()
         _wait_for_signal(args.duration)
+        rec.finish()  # first: callbacks still running after this are dropped
         bus.close()
-        rec.finish()
-    print(f"recorded {rec.count} messages", file=sys.stderr)
+    elapsed = time.monotonic() - started
+    size_mb = Path(args.file).stat().st_size / 1e6
+    rate = size_mb / elapsed * 60 if elapsed > 0 else 0.0
+    print(
+        f"recorded {rec.count} messages in {elapsed:.1f} s: {size_mb:.1f} MB, "
+        f"{rate:.1f} MB per minute",
+        file=sys.stderr,
+    )
     return 0
 
 
-def cmd_replay(args: argparse.Namespace) -> int:
-    from hyperpalm_tools.mcap_io import read_recording, replay
+def _selection(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    from hyperpalm_tools.mcap_io import Selection
 
-    messages = list(read_recording(Path(args.file), args.keys))
+    return Selection(
+        keys=args.keys or (), exclude=args.exclude or (), start_s=args.start, end_s=args.end
+    )
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.mcap_io import keys_in, read_recording, replay
+
+    path = Path(args.file)
+    selection = _selection(args)
     bus = _bus()
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     # Puts right after open() can be lost while routes form: wait (bounded) for subscribers.
-    wanted = {m.key for m in messages}
+    wanted = keys_in(path, selection)
     deadline = time.monotonic() + args.warmup
     while time.monotonic() < deadline and not all(bus.has_subscribers(k) for k in wanted):
         time.sleep(0.05)
     total = 0
     while not stop.is_set():
-        total += replay(messages, bus.put_raw, args.speed, stop)
+        messages = read_recording(path, selection=selection)
+        total += replay(messages, bus.put_raw, args.speed, stop, not args.keep_stamps).sent
         if not args.loop:
             break
     bus.close()
     print(f"replayed {total} messages", file=sys.stderr)
+    return 0
+
+
+def _census(args: argparse.Namespace, pattern: str):  # type: ignore[no-untyped-def]
+    from hyperpalm_tools.introspect import Census
+
+    bus = _bus()
+    census = Census(time.monotonic_ns, window=args.window)
+    bus.subscribe_raw(pattern, census.on_message)
+    return bus, census
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    robot = RuntimeSettings().robot
+    bus, census = _census(args, f"{keys.ROOT}/{robot}/**" if not args.all else f"{keys.ROOT}/**")
+    _wait_for_signal(args.duration)
+    bus.close()
+    print("\n".join(census.table()))
+    return 0
+
+
+def _watch(args: argparse.Namespace, line: str) -> int:
+    bus, census = _census(args, args.key)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    end = time.monotonic() + args.duration if args.duration else None
+    while not stop.wait(1.0):
+        for key, stats in sorted(census.keys.items()):
+            prefix = f"{key}: " if len(census.keys) > 1 else ""
+            print(prefix + getattr(stats, line)(), flush=True)
+        if not census.keys:
+            print("no messages yet", flush=True)
+        if end is not None and time.monotonic() >= end:
+            break
+    bus.close()
+    return 0
+
+
+def cmd_urdf(args: argparse.Namespace) -> int:
+    from hyperpalm_robot.urdf import build_urdf
+
+    text = build_urdf()
+    if args.output:
+        Path(args.output).write_text(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_foxglove(args: argparse.Namespace) -> int:
+    from hyperpalm_tools.foxglove_live import LiveView
+
+    bus = _bus()
+    view = LiveView(bus, args.host, args.port, args.preview_hz)
+    print(f"Foxglove WebSocket on ws://{args.host}:{view.port}; Ctrl-C to stop", file=sys.stderr)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    end = time.monotonic() + args.duration if args.duration else None
+    while True:
+        view.publish_description()
+        if stop.wait(5.0) or (end is not None and time.monotonic() >= end):
+            break
+    view.close()
+    bus.close()
+    print(f"sent {view.sent} Foxglove messages", file=sys.stderr)
     return 0
 
 
@@ -229,22 +324,70 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None)
     p.set_defaults(func=cmd_echo)
 
-    p = sub.add_parser("record", help="record every key into an MCAP file")
+    p = sub.add_parser(
+        "record", help="record keys into an MCAP file (JPEG colour, zstd depth, Foxglove channels)"
+    )
     p.add_argument("file")
-    p.add_argument("--keys", default=None, help="key expression (default: this robot's keys)")
+    p.add_argument(
+        "--keys", nargs="+", default=None, help="key expressions (default: this robot's keys)"
+    )
     p.add_argument("--duration", type=float, default=None)
-    p.add_argument("--no-json", action="store_true", help="skip the Foxglove JSON channels")
+    p.add_argument("--raw", action="store_true", help="keep every payload exactly as sent")
+    p.add_argument("--jpeg-quality", type=int, default=75, help="raw colour frames as JPEG")
+    p.add_argument(
+        "--depth-hz", type=float, default=1.0, help="depth frames kept per second (0: all)"
+    )
+    p.add_argument("--preview-hz", type=float, default=5.0, help="Foxglove image previews")
+    p.add_argument("--no-json", action="store_true", help="skip the JSON plot channels")
+    p.add_argument("--no-foxglove", action="store_true", help="skip the Foxglove channels")
     p.set_defaults(func=cmd_record)
 
-    p = sub.add_parser("replay", help="replay an MCAP recording onto the bus")
+    p = sub.add_parser(
+        "replay", help="replay an MCAP recording onto the bus, re-timed to look live"
+    )
     p.add_argument("file")
     p.add_argument("--speed", type=float, default=1.0, help="time factor; 0 = as fast as possible")
-    p.add_argument("--keys", default=None, help="only keys matching this expression")
+    p.add_argument("--keys", nargs="+", default=None, help="only keys matching these expressions")
+    p.add_argument("--exclude", nargs="+", default=None, help="not keys matching these")
+    p.add_argument("--start", type=float, default=0.0, help="from this many s into the file")
+    p.add_argument("--end", type=float, default=None, help="up to this many s into the file")
     p.add_argument("--loop", action="store_true")
+    p.add_argument(
+        "--keep-stamps",
+        action="store_true",
+        help="send the recorded header stamps (live services reject them as stale)",
+    )
     p.add_argument(
         "--warmup", type=float, default=1.0, help="longest wait for subscribers first (s)"
     )
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("list", help="live keys with message type, publisher, rate, bandwidth")
+    p.add_argument("--duration", type=float, default=2.0, help="listen this long (s)")
+    p.add_argument("--all", action="store_true", help="every robot, not just this one")
+    p.add_argument("--window", type=int, default=1000)
+    p.set_defaults(func=cmd_list)
+
+    for name, line, text in (
+        ("hz", "hz_line", "the rate of a key (expression), every second"),
+        ("bw", "bw_line", "the bandwidth of a key (expression), every second"),
+    ):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("key")
+        p.add_argument("--window", type=int, default=100, help="messages averaged over")
+        p.add_argument("--duration", type=float, default=None)
+        p.set_defaults(func=lambda a, _line=line: _watch(a, _line))
+
+    p = sub.add_parser("urdf", help="the robot's URDF, from its one description")
+    p.add_argument("-o", "--output", default=None, help="write here (default: stdout)")
+    p.set_defaults(func=cmd_urdf)
+
+    p = sub.add_parser("foxglove", help="live view for Foxglove (WebSocket protocol)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8765, help="0: any free port")
+    p.add_argument("--preview-hz", type=float, default=10.0)
+    p.add_argument("--duration", type=float, default=None)
+    p.set_defaults(func=cmd_foxglove)
 
     from hyperpalm_tools.security.commands import add_parsers as add_security_parsers
 

@@ -1,8 +1,15 @@
-"""Record every key into MCAP and replay it: lossless channels plus Foxglove-readable JSON.
+"""Record keys into MCAP and replay them: compact channels that replay, plus Foxglove's own.
 
-Each key gets a lossless channel (``hyperpalm-msgpack``: the payload exactly as sent) whose
-schema is the message's JSON schema. Small messages also get a JSON channel (``<key>/json``)
-so the recording opens in Foxglove; frames are left out of JSON to keep recording cheap.
+Each key gets one channel that replays (its schema is the message's JSON schema):
+
+* ``hyperpalm-msgpack``: the payload exactly as sent, or, for a raw colour frame, the same
+  frame re-encoded as JPEG (channel metadata ``recoded: jpeg``; every consumer reads both);
+* ``hyperpalm-msgpack+zstd``: depth, the payload exactly as sent, zstd-compressed (lossless),
+  kept at most ``depth_hz`` times a second.
+
+``--raw`` keeps every payload as sent. Small messages also get a JSON channel
+(``<key>/json``) for plots, and the Foxglove channels of ``foxglove_view`` give pictures:
+camera images, depth, the transform tree, the hand skeleton and the robot's URDF.
 """
 
 from __future__ import annotations
@@ -10,18 +17,32 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import zstandard
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from hyperpalm_runtime.bus import key_matches
-from hyperpalm_schemas import MESSAGE_TYPES, DecodeError, decode, peek_type
+from hyperpalm_schemas import (
+    MESSAGE_TYPES,
+    ColorFrame,
+    DecodeError,
+    Message,
+    decode,
+    encode,
+    peek_type,
+    restamp,
+)
+from hyperpalm_tools import foxglove_view
+from hyperpalm_tools.foxglove_view import FoxgloveView, jpeg_of
 
 LOSSLESS = "hyperpalm-msgpack"
+ZSTD = "hyperpalm-msgpack+zstd"
+REPLAYABLE = (LOSSLESS, ZSTD)
 JSON_SKIP = {"ColorFrame", "DepthFrame"}
 
 
@@ -34,99 +55,249 @@ class Recorded:
     payload: bytes
 
 
+@dataclass(frozen=True)
+class RecordOptions:
+    """How a recording is written."""
+
+    raw: bool = False
+    """Keep every payload exactly as sent (large: raw colour and depth)."""
+    jpeg_quality: int = 75
+    depth_hz: float = 1.0
+    """Depth frames kept per second and key (0: all); each costs ~0.3 MB even compressed."""
+    json_channels: bool = True
+    foxglove: bool = True
+    preview_hz: float = 5.0
+    """Rate of the Foxglove image and depth previews."""
+    robot: str = "hp1"
+
+
 class McapRecorder:
     """Thread-safe MCAP writer fed with raw (key, payload) pairs from a subscriber callback."""
 
-    def __init__(self, stream: IO[bytes], json_channels: bool = True) -> None:
+    def __init__(self, stream: IO[bytes], options: RecordOptions | None = None) -> None:
+        self.options = options or RecordOptions()
         self._writer = Writer(stream)
         self._writer.start(profile="", library="hyperpalm")
         self._lock = threading.Lock()
         self._channels: dict[tuple[str, str], int] = {}
         self._schemas: dict[str, int] = {}
-        self._json = json_channels
+        self._zstd = zstandard.ZstdCompressor(level=3)
+        self._depth_last: dict[str, int] = {}
+        self._view = FoxgloveView(self.options.robot, self.options.preview_hz)
+        self._open = True
         self.count = 0
         self.undecodable = 0
+        self.first_ns: int | None = None
+        self.last_ns = 0
 
     def _schema(self, type_name: str) -> int:
         if type_name not in self._schemas:
-            model = MESSAGE_TYPES.get(type_name)
-            data = json.dumps(model.model_json_schema() if model else {}).encode()
+            if type_name.startswith("foxglove."):
+                data = foxglove_view.schema(type_name.removeprefix("foxglove."))
+            elif type_name == "std_msgs/String":
+                data = foxglove_view.DESCRIPTION_SCHEMA
+            else:
+                model = MESSAGE_TYPES.get(type_name)
+                data = model.model_json_schema() if model else {}
             self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding="jsonschema", data=data
+                name=type_name, encoding="jsonschema", data=json.dumps(data).encode()
             )
         return self._schemas[type_name]
 
-    def _channel(self, topic: str, type_name: str, encoding: str) -> int:
+    def _channel(
+        self, topic: str, type_name: str, encoding: str, meta: dict[str, str] | None = None
+    ) -> int:
         ident = (topic, encoding)
         if ident not in self._channels:
             self._channels[ident] = self._writer.register_channel(
-                topic=topic, message_encoding=encoding, schema_id=self._schema(type_name)
+                topic=topic,
+                message_encoding=encoding,
+                schema_id=self._schema(type_name),
+                metadata=meta or {},
             )
         return self._channels[ident]
+
+    def _add(self, chan: int, t: int, data: bytes) -> None:
+        self._writer.add_message(chan, log_time=t, data=data, publish_time=t)
 
     def write(self, key: str, payload: bytes, log_time_ns: int | None = None) -> None:
         t = log_time_ns if log_time_ns is not None else time.time_ns()
         try:
             type_name = peek_type(payload)
         except DecodeError:
-            type_name, self.undecodable = "Unknown", self.undecodable + 1
+            type_name = "Unknown"
+        model = MESSAGE_TYPES.get(type_name)
+        msg = _decoded(payload, model) if model is not None else None
+        if model is None:
+            type_name = "Unknown"
+        o = self.options
+        if type_name == "DepthFrame" and not o.raw and o.depth_hz > 0:
+            if t - self._depth_last.get(key, -(1 << 62)) < 1e9 / o.depth_hz:
+                return
+            self._depth_last[key] = t
+        stored, encoding, meta, jpeg = payload, LOSSLESS, None, None
+        if not o.raw and isinstance(msg, ColorFrame):
+            jpeg = jpeg_of(msg, o.jpeg_quality)
+            if msg.encoding == "bgr8":
+                recoded = msg.model_copy(update={"encoding": "jpeg", "image": None, "jpeg": jpeg})
+                stored, meta = encode(recoded), {"recoded": "jpeg"}
+        elif not o.raw and type_name == "DepthFrame":
+            stored, encoding = self._zstd.compress(payload), ZSTD
         with self._lock:
-            chan = self._channel(key, type_name, LOSSLESS)
-            self._writer.add_message(chan, log_time=t, data=payload, publish_time=t)
+            if not self._open:
+                return
+            fox: list[foxglove_view.Out] = []
+            if o.foxglove and msg is not None and self._view.wants(key):
+                if not self._view.description_sent:
+                    fox.append(self._view.description())
+                fox += self._view.add(key, msg, t, jpeg)
+            self._add(self._channel(key, type_name, encoding, meta), t, stored)
             self.count += 1
-            if self._json and type_name in MESSAGE_TYPES and type_name not in JSON_SKIP:
-                try:
-                    msg = decode(payload, MESSAGE_TYPES[type_name])
-                except DecodeError:
-                    return
+            self.undecodable += msg is None
+            self.first_ns = t if self.first_ns is None else min(self.first_ns, t)
+            self.last_ns = max(self.last_ns, t)
+            if o.json_channels and msg is not None and type_name not in JSON_SKIP:
                 jchan = self._channel(key + "/json", type_name, "json")
-                data = msg.model_dump_json().encode()
-                self._writer.add_message(jchan, log_time=t, data=data, publish_time=t)
+                self._add(jchan, t, msg.model_dump_json().encode())
+            for topic, schema_name, body in fox:
+                self._add(self._channel(topic, schema_name, "json"), t, json.dumps(body).encode())
 
     def finish(self) -> None:
         with self._lock:
-            self._writer.finish()
+            if self._open:
+                self._open = False
+                self._writer.finish()
 
 
-def read_recording(path: Path, key_filter: str | None = None) -> Iterator[Recorded]:
-    """The lossless messages of a recording, in log-time order."""
+def _decoded(payload: bytes, model: type[Message]) -> Message | None:
+    try:
+        return decode(payload, model)
+    except DecodeError:
+        return None
+
+
+@dataclass(frozen=True)
+class Selection:
+    """Which messages of a recording to read: keys (any of), not these, and a time window."""
+
+    keys: Sequence[str] = ()
+    exclude: Sequence[str] = ()
+    start_s: float = 0.0
+    """From this many seconds after the recording's first message."""
+    end_s: float | None = None
+
+    def takes(self, topic: str) -> bool:
+        if self.keys and not any(key_matches(k, topic) for k in self.keys):
+            return False
+        return not any(key_matches(k, topic) for k in self.exclude)
+
+
+def _payload(encoding: str, data: bytes, unzstd: zstandard.ZstdDecompressor) -> bytes:
+    return unzstd.decompress(data) if encoding == ZSTD else bytes(data)
+
+
+def read_recording(
+    path: Path, key_filter: str | None = None, selection: Selection | None = None
+) -> Iterator[Recorded]:
+    """The replayable messages of a recording in log-time order, read chunk by chunk (memory
+    stays flat whatever the file's length)."""
+    sel = selection or Selection(keys=(key_filter,) if key_filter else ())
+    unzstd = zstandard.ZstdDecompressor()
     with open(path, "rb") as f:
         reader = make_reader(f)
-        for _schema, channel, message in reader.iter_messages(log_time_order=True):
-            if channel.message_encoding != LOSSLESS:
+        summary = reader.get_summary()
+        topics = None
+        start = end = None
+        if summary is not None:
+            topics = [
+                c.topic
+                for c in summary.channels.values()
+                if c.message_encoding in REPLAYABLE and sel.takes(c.topic)
+            ]
+            if not topics:
+                return
+            first = summary.statistics.message_start_time if summary.statistics else 0
+            start = first + int(sel.start_s * 1e9) if sel.start_s else None
+            end = first + int(sel.end_s * 1e9) if sel.end_s is not None else None
+        messages = reader.iter_messages(
+            topics=topics, start_time=start, end_time=end, log_time_order=True
+        )
+        for _schema, channel, message in messages:
+            if channel.message_encoding not in REPLAYABLE or not sel.takes(channel.topic):
                 continue
-            if key_filter and not key_matches(key_filter, channel.topic):
-                continue
-            yield Recorded(channel.topic, message.log_time, bytes(message.data))
+            data = _payload(channel.message_encoding, message.data, unzstd)
+            yield Recorded(channel.topic, message.log_time, data)
+
+
+def live(payload: bytes, shift_ns: int) -> bytes:
+    """The payload with its stamps moved by ``shift_ns`` (unchanged if it has none)."""
+    try:
+        return restamp(payload, shift_ns)
+    except DecodeError:
+        return payload
+
+
+@dataclass
+class Replayed:
+    """What a replay pass sent."""
+
+    sent: int = 0
+    shift_ns: int = 0
+    """How far the first message's stamps moved (all of them, at speed 1)."""
 
 
 def replay(
-    messages: list[Recorded],
+    messages: Iterable[Recorded],
     put: Callable[[str, bytes], None],
     speed: float = 1.0,
     stop: threading.Event | None = None,
-) -> int:
-    """Send recorded messages with their original spacing divided by ``speed``; 0 = flat out."""
-    if not messages:
-        return 0
-    t0 = messages[0].log_time_ns
+    retime: bool = True,
+    clock: Callable[[], int] = time.time_ns,
+) -> Replayed:
+    """Send recorded messages with their original spacing divided by ``speed`` (0: flat out).
+
+    ``retime``: each message's header and origin stamps move to when it is due, by the same
+    amount, so replayed traffic looks live with the latencies it had when recorded (at speed
+    1 every stamp moves by one shift, so their spacing is kept too); otherwise the recorded
+    stamps are sent, and live services reject them as stale.
+    """
+    t0: int | None = None
     start = time.monotonic()
-    sent = 0
+    wall0 = 0
+    done = Replayed()
     for m in messages:
         if stop is not None and stop.is_set():
             break
-        if speed > 0:
-            due = start + (m.log_time_ns - t0) / 1e9 / speed
-            delay = due - time.monotonic()
+        if t0 is None:
+            t0, start, wall0 = m.log_time_ns, time.monotonic(), clock()
+            done.shift_ns = wall0 - t0
+        offset_s = (m.log_time_ns - t0) / 1e9 / speed if speed > 0 else None
+        if offset_s is not None:
+            delay = start + offset_s - time.monotonic()
             if delay > 0:
                 if stop is not None:
                     if stop.wait(delay):
                         break
                 else:
                     time.sleep(delay)
-        put(m.key, m.payload)
-        sent += 1
-    return sent
+        due = wall0 + int(offset_s * 1e9) if offset_s is not None else clock()
+        put(m.key, live(m.payload, due - m.log_time_ns) if retime else m.payload)
+        done.sent += 1
+    return done
+
+
+def keys_in(path: Path, selection: Selection | None = None) -> set[str]:
+    """The replayable keys of a recording (from its summary; empty if it has none)."""
+    sel = selection or Selection()
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    if summary is None:
+        return set()
+    return {
+        c.topic
+        for c in summary.channels.values()
+        if c.message_encoding in REPLAYABLE and sel.takes(c.topic)
+    }
 
 
 def summarise(payload: bytes) -> dict[str, Any]:

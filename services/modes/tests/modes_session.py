@@ -17,25 +17,21 @@ from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_schemas import (
-    MESSAGE_TYPES,
     BodyCommand,
     ControlMode,
     Gesture,
     GestureLabel,
     HandPose,
     Header,
-    Message,
     ModePhase,
     ModeState,
     SafetyLayer,
     SafetyState,
-    decode,
     encode,
     keys,
-    peek_type,
 )
 from hyperpalm_schemas.rotations import axis_angle_to_quat, quat_multiply
-from hyperpalm_tools.mcap_io import McapRecorder, Recorded, read_recording
+from hyperpalm_tools.mcap_io import McapRecorder, Recorded, RecordOptions, read_recording
 
 FIXTURE = Path(__file__).parent / "data" / "session.mcap"
 T0 = 1_765_000_000_000_000_000
@@ -136,20 +132,10 @@ def _robot_ready(seq: int, stamp_ns: int) -> Recorded:
 def write_fixture(path: Path = FIXTURE) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
-        rec = McapRecorder(f, json_channels=False)
+        rec = McapRecorder(f, RecordOptions(raw=True, json_channels=False, foxglove=False))
         for m in build_session():
             rec.write(m.key, m.payload, m.log_time_ns)
         rec.finish()
-
-
-def restamp(payload: bytes, shift_ns: int) -> bytes:
-    """The same message with its stamps moved by ``shift_ns``, for replay in real time."""
-    msg: Message = decode(payload, MESSAGE_TYPES[peek_type(payload)])
-    h = msg.header
-    header = h.model_copy(
-        update={"stamp_ns": h.stamp_ns + shift_ns, "origin_stamp_ns": h.origin_stamp_ns + shift_ns}
-    )
-    return encode(msg.model_copy(update={"header": header}))
 
 
 @dataclass

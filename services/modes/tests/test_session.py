@@ -15,7 +15,6 @@ from modes_session import (
     build_session,
     check,
     replay_memory,
-    restamp,
 )
 
 from hyperpalm_modes.service import ModesService
@@ -23,7 +22,7 @@ from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_runtime.service import ServiceRunner
 from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for
 from hyperpalm_schemas import ModeState, keys
-from hyperpalm_tools.mcap_io import Recorded, read_recording, replay
+from hyperpalm_tools.mcap_io import read_recording, replay
 
 
 def test_committed_recording_is_the_scripted_session() -> None:
@@ -76,10 +75,8 @@ def test_replay_over_zenoh_loopback_gives_the_expected_commands() -> None:
             thread = threading.Thread(target=runner.run, daemon=True)
             thread.start()
             try:
-                messages = list(read_recording(FIXTURE))
-                shift = time.time_ns() - messages[0].log_time_ns
-                live = [Recorded(m.key, m.log_time_ns, restamp(m.payload, shift)) for m in messages]
-                replay(live, player.put_raw, speed=1.0)
+                # The CLI's replay re-times the stamps: the messages look sent now.
+                shift = replay(read_recording(FIXTURE), player.put_raw, speed=1.0).shift_ns
                 time.sleep(0.5)
                 reply = player.query(keys.modes_query_key("hp1"), ModeState, 2.0)
             finally:
