@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
 import zstandard
 from mcap.reader import make_reader
 from mcap.writer import Writer
@@ -139,7 +140,14 @@ class McapRecorder:
         if not o.raw and isinstance(msg, ColorFrame):
             jpeg = jpeg_of(msg, o.jpeg_quality)
             if msg.encoding == "bgr8":
-                recoded = msg.model_copy(update={"encoding": "jpeg", "image": None, "jpeg": jpeg})
+                recoded = ColorFrame(
+                    header=msg.header,
+                    camera=msg.camera,
+                    encoding="jpeg",
+                    width=msg.width,
+                    height=msg.height,
+                    jpeg=np.frombuffer(jpeg, dtype=np.uint8),
+                )
                 stored, meta = encode(recoded), {"recoded": "jpeg"}
         elif not o.raw and type_name == "DepthFrame":
             stored, encoding = self._zstd.compress(payload), ZSTD
@@ -220,7 +228,7 @@ def read_recording(
             start = first + int(sel.start_s * 1e9) if sel.start_s else None
             end = first + int(sel.end_s * 1e9) if sel.end_s is not None else None
         messages = reader.iter_messages(
-            topics=topics, start_time=start, end_time=end, log_time_order=True
+            topics=topics, starting_at=start, ending_before=end, log_time_order=True
         )
         for _schema, channel, message in messages:
             if channel.message_encoding not in REPLAYABLE or not sel.takes(channel.topic):
