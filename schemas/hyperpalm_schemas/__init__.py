@@ -3,7 +3,7 @@
 from hyperpalm_schemas import keys
 from hyperpalm_schemas.base import Message
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
-from hyperpalm_schemas.codec import DecodeError, decode, encode, peek_type, restamp
+from hyperpalm_schemas.codec import DecodeError, decode, encode, peek_stamp, peek_type, restamp
 from hyperpalm_schemas.control import BodyCommand, ControlMode, InputSource, ModePhase, ModeState
 from hyperpalm_schemas.hand import (
     GESTURES,
@@ -88,6 +88,7 @@ __all__ = [
     "encode",
     "keys",
     "now_ns",
+    "peek_stamp",
     "peek_type",
     "restamp",
 ]

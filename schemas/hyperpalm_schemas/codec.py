@@ -88,6 +88,15 @@ def peek_type(payload: bytes | memoryview) -> str:
     return str(_unpack(payload)[0]["t"])
 
 
+def peek_stamp(payload: bytes | memoryview) -> int:
+    """The header stamp in a payload, without validating the message."""
+    body = _unpack(payload)[0]["d"]
+    stamp = body.get("header", {}).get("stamp_ns") if isinstance(body, dict) else None
+    if not isinstance(stamp, int):
+        raise DecodeError("no header stamp")
+    return stamp
+
+
 def _unpack(payload: bytes | memoryview) -> tuple[dict[str, Any], int]:
     if len(payload) < _PREFIX.size:
         raise DecodeError("payload too short")
@@ -144,18 +153,19 @@ def decode(payload: bytes | memoryview, expected: type[M]) -> M:
         raise DecodeError(str(exc)[:2000]) from exc
 
 
-def restamp(payload: bytes | memoryview, shift_ns: int) -> bytes:
-    """The same message with ``header.stamp_ns`` (and ``origin_stamp_ns``, unless 0 = none)
-    moved by ``shift_ns``; the arrays are copied as they are, never decoded.
+def restamp(payload: bytes | memoryview, stamp_ns: int) -> bytes:
+    """The same message stamped ``stamp_ns``, its ``origin_stamp_ns`` (unless 0 = none) moved
+    by as much, so the latency between them is kept; the arrays are copied, never decoded.
 
-    A replay uses it to make recorded traffic look live while keeping every latency.
+    A replay uses it to make recorded traffic look sent now, with the latencies it had.
     """
     header, base = _unpack(payload)
     body = header["d"]
     stamps = body.get("header") if isinstance(body, dict) else None
     if not isinstance(stamps, dict) or not isinstance(stamps.get("stamp_ns"), int):
         raise DecodeError("no header stamp to move")
-    stamps["stamp_ns"] = max(0, stamps["stamp_ns"] + shift_ns)
+    shift_ns = stamp_ns - stamps["stamp_ns"]
+    stamps["stamp_ns"] = max(0, stamp_ns)
     origin = stamps.get("origin_stamp_ns", 0)
     if isinstance(origin, int) and origin > 0:
         stamps["origin_stamp_ns"] = max(0, origin + shift_ns)

@@ -14,6 +14,7 @@ camera images, depth, the transform tree, the hand skeleton and the robot's URDF
 
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
 import time
@@ -35,6 +36,7 @@ from hyperpalm_schemas import (
     Message,
     decode,
     encode,
+    peek_stamp,
     peek_type,
     restamp,
 )
@@ -237,10 +239,10 @@ def read_recording(
             yield Recorded(channel.topic, message.log_time, data)
 
 
-def live(payload: bytes, shift_ns: int) -> bytes:
-    """The payload with its stamps moved by ``shift_ns`` (unchanged if it has none)."""
+def live(payload: bytes, stamp_ns: int) -> bytes:
+    """The payload stamped ``stamp_ns``, origin moved as much (unchanged if it has no header)."""
     try:
-        return restamp(payload, shift_ns)
+        return restamp(payload, stamp_ns)
     except DecodeError:
         return payload
 
@@ -251,7 +253,7 @@ class Replayed:
 
     sent: int = 0
     shift_ns: int = 0
-    """How far the first message's stamps moved (all of them, at speed 1)."""
+    """How far the first message's stamps moved."""
 
 
 def replay(
@@ -264,9 +266,9 @@ def replay(
 ) -> Replayed:
     """Send recorded messages with their original spacing divided by ``speed`` (0: flat out).
 
-    ``retime``: each message's header and origin stamps move to when it is due, by the same
-    amount, so replayed traffic looks live with the latencies it had when recorded (at speed
-    1 every stamp moves by one shift, so their spacing is kept too); otherwise the recorded
+    ``retime``: each message is stamped when it is sent, its origin (camera capture) stamp
+    moved by as much, so replayed traffic looks live with the latencies it had when recorded
+    (the recorder's own delay, log time minus stamp, is not replayed); otherwise the recorded
     stamps are sent, and live services reject them as stale.
     """
     t0: int | None = None
@@ -278,7 +280,6 @@ def replay(
             break
         if t0 is None:
             t0, start, wall0 = m.log_time_ns, time.monotonic(), clock()
-            done.shift_ns = wall0 - t0
         offset_s = (m.log_time_ns - t0) / 1e9 / speed if speed > 0 else None
         if offset_s is not None:
             delay = start + offset_s - time.monotonic()
@@ -288,8 +289,14 @@ def replay(
                         break
                 else:
                     time.sleep(delay)
-        due = wall0 + int(offset_s * 1e9) if offset_s is not None else clock()
-        put(m.key, live(m.payload, due - m.log_time_ns) if retime else m.payload)
+        payload = m.payload
+        if retime:
+            due = wall0 + int(offset_s * 1e9) if offset_s is not None else clock()
+            payload = live(m.payload, due)
+            if done.sent == 0:
+                with contextlib.suppress(DecodeError):
+                    done.shift_ns = due - peek_stamp(m.payload)
+        put(m.key, payload)
         done.sent += 1
     return done
 

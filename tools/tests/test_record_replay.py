@@ -3,6 +3,7 @@ over real Zenoh on loopback."""
 
 from __future__ import annotations
 
+import itertools
 import subprocess
 import sys
 import threading
@@ -135,12 +136,15 @@ def test_replay_retimes_stamps_together_and_keeps_spacing() -> None:
     now = 9_000_000_000_000_000_000
     done = replay(frames, lambda _k, p: got.append(decode(p, ColorFrame)), speed=20.0,
                   clock=lambda: now)  # fmt: skip
-    assert done.sent == 4 and done.shift_ns == now - 1_000_000_000
+    assert (
+        done.sent == 4
+        and done.shift_ns == now - decode(frames[0].payload, ColorFrame).header.stamp_ns
+    )
     for original, m in zip(frames, got, strict=True):
         before = decode(original.payload, ColorFrame).header
         # at 20x, each message is stamped when it is due: 1/20 of its recorded offset on
         offset = original.log_time_ns - frames[0].log_time_ns
-        assert m.header.stamp_ns == before.stamp_ns + done.shift_ns - offset + offset // 20
+        assert m.header.stamp_ns == now + offset // 20
         # stamp and origin moved together: the latency is kept
         assert (
             m.header.stamp_ns - m.header.origin_stamp_ns == before.stamp_ns - before.origin_stamp_ns
@@ -151,19 +155,22 @@ def test_replay_retimes_stamps_together_and_keeps_spacing() -> None:
     assert kept == [f.payload for f in frames]
 
 
-def test_replay_at_speed_one_moves_every_stamp_by_one_shift() -> None:
+def test_replay_at_speed_one_stamps_each_message_when_it_is_sent() -> None:
     frames = [
         Recorded("k", 1_000_000_000 + i * 20_000_000, encode(_smooth_frame(s)))
         for i, s in enumerate(range(5))
     ]
-    got: list[ColorFrame] = []
-    done = replay(frames, lambda _k, p: got.append(decode(p, ColorFrame)), speed=1.0)
-    assert abs(done.shift_ns - (time.time_ns() - 1_000_000_000)) < 5_000_000_000
-    for original, m in zip(frames, got, strict=True):
+    got: list[tuple[int, ColorFrame]] = []
+    replay(frames, lambda _k, p: got.append((time.time_ns(), decode(p, ColorFrame))), speed=1.0)
+    for original, (sent_ns, m) in zip(frames, got, strict=True):
         before = decode(original.payload, ColorFrame).header
-        assert m.header.stamp_ns == before.stamp_ns + done.shift_ns
-        assert m.header.origin_stamp_ns == before.origin_stamp_ns + done.shift_ns
-    assert (got[0].image == _smooth_frame(0).image).all()
+        assert 0 <= sent_ns - m.header.stamp_ns < 1_000_000_000  # looks just sent
+        assert (
+            m.header.stamp_ns - m.header.origin_stamp_ns == before.stamp_ns - before.origin_stamp_ns
+        )
+    spacing = [b.header.stamp_ns - a.header.stamp_ns for (_, a), (_, b) in itertools.pairwise(got)]
+    assert all(s >= 20_000_000 for s in spacing)  # never closer than recorded
+    assert (got[0][1].image == _smooth_frame(0).image).all()
 
 
 def test_reading_streams_in_flat_memory(tmp_path: Path) -> None:
@@ -247,10 +254,9 @@ def test_cli_record_then_replay_over_zenoh(tmp_path: Path) -> None:
     assert sorted(k for k, _ in got) == sorted(k for k, _ in wanted)
     after = time.time_ns()
     logged = {m.key: m for m in recorded}
-    for k, p in got:  # re-timed: moved by how long ago it was recorded, latency kept
+    for k, p in got:  # re-timed: stamped when replayed, latency to the capture kept
         new = decode(p, MESSAGE_TYPES[peek_type(p)]).header
         old = decode(logged[k].payload, MESSAGE_TYPES[peek_type(p)]).header
-        moved = new.stamp_ns - old.stamp_ns
-        assert before - logged[k].log_time_ns <= moved <= after - logged[k].log_time_ns
+        assert before <= new.stamp_ns <= after
         if old.origin_stamp_ns:
-            assert new.origin_stamp_ns - old.origin_stamp_ns == moved
+            assert new.stamp_ns - new.origin_stamp_ns == old.stamp_ns - old.origin_stamp_ns
