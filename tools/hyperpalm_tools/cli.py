@@ -82,6 +82,7 @@ def cmd_record(args: argparse.Namespace) -> int:
         json_channels=not args.no_json,
         foxglove=not args.no_foxglove,
         preview_hz=args.preview_hz,
+        plot_hz=args.plot_hz,
         robot=bus.robot,
     )
     with open(args.file, "wb") as f:
@@ -333,11 +334,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--raw", action="store_true", help="keep every payload exactly as sent")
-    p.add_argument("--jpeg-quality", type=int, default=75, help="raw colour frames as JPEG")
+    p.add_argument("--jpeg-quality", type=int, default=70, help="raw colour frames as JPEG")
     p.add_argument(
-        "--depth-hz", type=float, default=1.0, help="depth frames kept per second (0: all)"
+        "--depth-hz", type=float, default=0.5, help="depth frames kept per second (0: all)"
     )
     p.add_argument("--preview-hz", type=float, default=5.0, help="Foxglove image previews")
+    p.add_argument(
+        "--plot-hz", type=float, default=20.0, help="JSON plots, transforms, skeleton (0: all)"
+    )
     p.add_argument("--no-json", action="store_true", help="skip the JSON plot channels")
     p.add_argument("--no-foxglove", action="store_true", help="skip the Foxglove channels")
     p.set_defaults(func=cmd_record)

@@ -2,7 +2,8 @@
 live view: images, depth, the transform tree (robot body and legs, hand pose) and the hand.
 
 ``FoxgloveView.add(key, message)`` returns the Foxglove messages that one bus message gives,
-as ``(topic, schema name, JSON-ready dict)``; previews are throttled to ``preview_hz``.
+as ``(topic, schema name, JSON-ready dict)``; images are throttled to ``preview_hz``, the
+transforms and the skeleton to ``plot_hz``.
 """
 
 from __future__ import annotations
@@ -213,7 +214,9 @@ class _Throttle:
 class FoxgloveView:
     """Turns bus messages into Foxglove messages, remembering what a later one needs."""
 
-    def __init__(self, robot: str, preview_hz: float = 10.0, depth_step: int = 4) -> None:
+    def __init__(
+        self, robot: str, preview_hz: float = 10.0, plot_hz: float = 20.0, depth_step: int = 4
+    ) -> None:
         self._keys = {
             keys.COLOR.key(robot): "color",
             keys.ROBOT_CAMERA.key(robot): "robot_color",
@@ -225,6 +228,8 @@ class FoxgloveView:
         }
         period = int(1e9 / preview_hz) if preview_hz > 0 else 0
         self._throttles = {k: _Throttle(period) for k in ("color", "robot_color", "depth")}
+        plot = int(1e9 / plot_hz) if plot_hz > 0 else 0
+        self._throttles |= {k: _Throttle(plot) for k in ("joints", "pose", "landmarks")}
         self._depth_step = depth_step
         self._body: BodyState | None = None
         self._hand_m: tuple[float, float, float] = (0.0, 0.0, 0.5)
@@ -259,6 +264,8 @@ class FoxgloveView:
                 out.append((HAND_DEPTH, "foxglove.RawImage", depth))
         elif kind == "body" and isinstance(msg, BodyState):
             self._body = msg
+        elif kind in self._throttles and not self._throttles[kind].due(now_ns):
+            pass
         elif kind == "joints" and isinstance(msg, JointStates):
             tf = robot_transforms(msg.header.stamp_ns, msg, self._body)
             out.append((TF, "foxglove.FrameTransforms", tf))

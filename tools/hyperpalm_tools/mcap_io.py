@@ -64,13 +64,16 @@ class RecordOptions:
 
     raw: bool = False
     """Keep every payload exactly as sent (large: raw colour and depth)."""
-    jpeg_quality: int = 75
-    depth_hz: float = 1.0
-    """Depth frames kept per second and key (0: all); each costs ~0.3 MB even compressed."""
+    jpeg_quality: int = 70
+    depth_hz: float = 0.5
+    """Depth frames kept per second and key (0: all); each costs ~0.3 MB even compressed
+    (sensor noise does not compress), so all of them at 30 Hz would be ~500 MB a minute."""
     json_channels: bool = True
     foxglove: bool = True
     preview_hz: float = 5.0
     """Rate of the Foxglove image and depth previews."""
+    plot_hz: float = 20.0
+    """Rate of the JSON plot channels, the transforms and the hand skeleton, per key."""
     robot: str = "hp1"
 
 
@@ -86,7 +89,8 @@ class McapRecorder:
         self._schemas: dict[str, int] = {}
         self._zstd = zstandard.ZstdCompressor(level=3)
         self._depth_last: dict[str, int] = {}
-        self._view = FoxgloveView(self.options.robot, self.options.preview_hz)
+        self._view = FoxgloveView(self.options.robot, self.options.preview_hz, self.options.plot_hz)
+        self._plot_last: dict[str, int] = {}
         self._open = True
         self.count = 0
         self.undecodable = 0
@@ -166,11 +170,25 @@ class McapRecorder:
             self.undecodable += msg is None
             self.first_ns = t if self.first_ns is None else min(self.first_ns, t)
             self.last_ns = max(self.last_ns, t)
-            if o.json_channels and msg is not None and type_name not in JSON_SKIP:
+            if (
+                o.json_channels
+                and msg is not None
+                and type_name not in JSON_SKIP
+                and self._plot(key, t)
+            ):
                 jchan = self._channel(key + "/json", type_name, "json")
                 self._add(jchan, t, msg.model_dump_json().encode())
             for topic, schema_name, body in fox:
                 self._add(self._channel(topic, schema_name, "json"), t, json.dumps(body).encode())
+
+    def _plot(self, key: str, t: int) -> bool:
+        if (
+            self.options.plot_hz <= 0
+            or t - self._plot_last.get(key, -(1 << 62)) >= 1e9 / self.options.plot_hz
+        ):
+            self._plot_last[key] = t
+            return True
+        return False
 
     def finish(self) -> None:
         with self._lock:
