@@ -187,3 +187,22 @@ def test_urdf_has_the_descriptions_joints_and_limits() -> None:
         parent, child = j.find("parent"), j.find("child")
         assert parent is not None and child is not None
         assert parent.get("link") in links and child.get("link") in links
+
+
+def test_snapshot_draws_every_panel_from_the_foxglove_channels(tmp_path: Path) -> None:
+    from hyperpalm_tools.snapshot import PANEL, render
+
+    path = tmp_path / "fox.mcap"
+    with open(path, "wb") as f:
+        rec = McapRecorder(f, RecordOptions(preview_hz=0.0))
+        for i, (key, payload) in enumerate(_session()):
+            rec.write(key, payload, 1_000_000_000 + i)
+        rec.finish()
+    img = render(path, at_s=1.0)
+    w, h = PANEL
+    tiles = [img[4 + 26 : 4 + 26 + h, 4 : 4 + w], img[4 + 26 : 4 + 26 + h, 4 + w : 4 + 2 * w],
+             img[4 + 52 + h : 4 + 52 + 2 * h, 4 : 4 + w]]  # fmt: skip
+    for tile in tiles:  # the two images and the depth, not the blank stand-in
+        assert tile.std() > 5.0
+    scene = img[4 + 52 + h : 4 + 52 + 2 * h, 4 + w : 4 + 2 * w]
+    assert (scene[..., 2] > 180).sum() > 100  # the robot's orange thighs are drawn
