@@ -338,10 +338,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--depth-hz", type=float, default=0.5, help="depth frames kept per second (0: all)"
     )
-    p.add_argument("--preview-hz", type=float, default=5.0, help="Foxglove image previews")
-    p.add_argument(
-        "--plot-hz", type=float, default=20.0, help="JSON plots, transforms, skeleton (0: all)"
-    )
+    p.add_argument("--preview-hz", type=float, default=5.0, help="Foxglove images, depth, skeleton")
+    p.add_argument("--plot-hz", type=float, default=20.0, help="JSON plots and transforms (0: all)")
     p.add_argument("--no-json", action="store_true", help="skip the JSON plot channels")
     p.add_argument("--no-foxglove", action="store_true", help="skip the Foxglove channels")
     p.set_defaults(func=cmd_record)

@@ -2,8 +2,8 @@
 live view: images, depth, the transform tree (robot body and legs, hand pose) and the hand.
 
 ``FoxgloveView.add(key, message)`` returns the Foxglove messages that one bus message gives,
-as ``(topic, schema name, JSON-ready dict)``; images are throttled to ``preview_hz``, the
-transforms and the skeleton to ``plot_hz``.
+as ``(topic, schema name, JSON-ready dict)``; images and the skeleton are throttled to
+``preview_hz``, the transforms to ``plot_hz``.
 """
 
 from __future__ import annotations
@@ -227,9 +227,10 @@ class FoxgloveView:
             keys.LANDMARKS.key(robot): "landmarks",
         }
         period = int(1e9 / preview_hz) if preview_hz > 0 else 0
-        self._throttles = {k: _Throttle(period) for k in ("color", "robot_color", "depth")}
+        pictures = ("color", "robot_color", "depth", "landmarks")
+        self._throttles = {k: _Throttle(period) for k in pictures}
         plot = int(1e9 / plot_hz) if plot_hz > 0 else 0
-        self._throttles |= {k: _Throttle(plot) for k in ("joints", "pose", "landmarks")}
+        self._throttles |= {k: _Throttle(plot) for k in ("joints", "pose")}
         self._depth_step = depth_step
         self._body: BodyState | None = None
         self._hand_m: tuple[float, float, float] = (0.0, 0.0, 0.5)

@@ -71,9 +71,9 @@ class RecordOptions:
     json_channels: bool = True
     foxglove: bool = True
     preview_hz: float = 5.0
-    """Rate of the Foxglove image and depth previews."""
+    """Rate of the Foxglove image, depth and hand skeleton previews."""
     plot_hz: float = 20.0
-    """Rate of the JSON plot channels, the transforms and the hand skeleton, per key."""
+    """Rate of the JSON plot channels and the transforms, per key."""
     robot: str = "hp1"
 
 
