@@ -53,7 +53,8 @@ def _image(body: dict[str, Any] | None) -> np.ndarray:
         return np.full((PANEL[1], PANEL[0], 3), 20, np.uint8)
     data = base64.b64decode(body["data"])
     if "format" in body:
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        img = decoded if decoded is not None else np.full((PANEL[1], PANEL[0], 3), 20, np.uint8)
     else:
         depth = np.frombuffer(data, "<u2").reshape(body["height"], body["width"])
         valid = depth[depth > 0]
@@ -97,19 +98,19 @@ def _scene(tf: dict[str, dict[str, Any]], skeleton: dict[str, Any] | None) -> np
     for i in range(-6, 7):  # the floor grid, 10 cm
         g = 0.1 * i
         z = 0.0
-        for a, b in (((g, -0.6), (g, 0.6)), ((-0.6, g), (0.6, g))):
+        for ga, gb in (((g, -0.6), (g, 0.6)), ((-0.6, g), (0.6, g))):
             pa = centre.copy()
             pb = centre.copy()
-            pa[:2] += a
-            pb[:2] += b
+            pa[:2] += ga
+            pb[:2] += gb
             pa[2] = pb[2] = z
             cv2.line(img, project(pa), project(pb), (70, 70, 70), 1, cv2.LINE_AA)
     if trunk is not None:
         for j in chain():
-            a, b = _pose(tf, j.parent, root), _pose(tf, j.child, root)
-            if a is not None and b is not None:
+            ma, mb = _pose(tf, j.parent, root), _pose(tf, j.child, root)
+            if ma is not None and mb is not None:
                 colour = (40, 130, 230) if j.child.endswith("lower_link") else (200, 200, 210)
-                cv2.line(img, project(a[:3, 3]), project(b[:3, 3]), colour, 4, cv2.LINE_AA)
+                cv2.line(img, project(ma[:3, 3]), project(mb[:3, 3]), colour, 4, cv2.LINE_AA)
         corners = np.array([[sx * 0.15, sy_ * 0.05, 0.0, 1] for sx, sy_ in
                             ((1, 1), (1, -1), (-1, -1), (-1, 1))])  # fmt: skip
         pts = np.array([project((trunk @ c)[:3]) for c in corners], np.int32)
@@ -121,11 +122,11 @@ def _scene(tf: dict[str, dict[str, Any]], skeleton: dict[str, Any] | None) -> np
         box = (PANEL[0] - 150, 10)
         cv2.rectangle(img, box, (PANEL[0] - 10, 150), (60, 55, 50), -1)
         for k in range(0, len(xyz), 2):
-            a = (xyz[k] - mid) * 500
-            b = (xyz[k + 1] - mid) * 500
-            pa = (int(box[0] + 70 + a[0]), int(box[1] + 70 + a[1]))
-            pb = (int(box[0] + 70 + b[0]), int(box[1] + 70 + b[1]))
-            cv2.line(img, pa, pb, (80, 230, 110), 2, cv2.LINE_AA)
+            da = (xyz[k] - mid) * 500
+            db = (xyz[k + 1] - mid) * 500
+            qa = (int(box[0] + 70 + da[0]), int(box[1] + 70 + da[1]))
+            qb = (int(box[0] + 70 + db[0]), int(box[1] + 70 + db[1]))
+            cv2.line(img, qa, qb, (80, 230, 110), 2, cv2.LINE_AA)
         cv2.putText(img, "/hand/skeleton", (box[0] + 5, 145), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
                     TEXT, 1, cv2.LINE_AA)  # fmt: skip
     return img

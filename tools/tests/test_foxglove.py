@@ -118,7 +118,8 @@ def test_images_decode_to_the_recorded_pictures(tmp_path: Path) -> None:
     got = _recorded(tmp_path)
     ((_n, _d, img),) = got[foxglove_view.HAND_IMAGE]
     pixels = cv2.imdecode(np.frombuffer(base64.b64decode(img["data"]), np.uint8), cv2.IMREAD_COLOR)
-    assert pixels.shape == (96, 128, 3) and img["frame_id"] == "hand_camera"
+    assert pixels is not None and pixels.shape == (96, 128, 3)
+    assert img["frame_id"] == "hand_camera"
     ((_n, _d, depth),) = got[foxglove_view.HAND_DEPTH]
     d = np.frombuffer(base64.b64decode(depth["data"]), "<u2").reshape(
         depth["height"], depth["width"]

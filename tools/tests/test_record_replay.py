@@ -86,7 +86,7 @@ def test_default_recording_keeps_all_but_colour_exact_and_colour_as_jpeg(tmp_pat
     got = decode(back[-1].payload, ColorFrame)
     assert got.jpeg is not None
     pixels = cv2.imdecode(np.frombuffer(bytes(got.jpeg), np.uint8), cv2.IMREAD_COLOR)
-    assert frame.image is not None
+    assert frame.image is not None and pixels is not None
     assert np.abs(pixels.astype(int) - frame.image.astype(int)).mean() < 3.0
 
 
@@ -170,7 +170,7 @@ def test_replay_at_speed_one_stamps_each_message_when_it_is_sent() -> None:
         )
     spacing = [b.header.stamp_ns - a.header.stamp_ns for (_, a), (_, b) in itertools.pairwise(got)]
     assert all(s >= 20_000_000 for s in spacing)  # never closer than recorded
-    assert (got[0][1].image == _smooth_frame(0).image).all()
+    assert np.array_equal(np.asarray(got[0][1].image), np.asarray(_smooth_frame(0).image))
 
 
 def test_reading_streams_in_flat_memory(tmp_path: Path) -> None:
