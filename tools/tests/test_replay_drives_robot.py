@@ -197,6 +197,6 @@ def test_replayed_colour_gives_the_same_gestures(
     same = sum(before[f] == after[f] for f in common)
     print(f"gestures: {len(before)} recorded, {len(after)} from the replay, {len(common)} frames "
           f"in both, {same} the same ({same / max(1, len(common)):.1%})")  # fmt: skip
-    assert len(common) >= 20
+    assert len(common) >= 10  # a loaded machine: ~2 gestures a second from the replay
     assert same >= 0.9 * len(common)
     assert {before[f] for f in common} == {after[f] for f in common}
