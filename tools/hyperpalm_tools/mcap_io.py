@@ -155,11 +155,11 @@ class McapRecorder:
                     jpeg=np.frombuffer(jpeg, dtype=np.uint8),
                 )
                 stored, meta = encode(recoded), {"recoded": "jpeg"}
-        elif not o.raw and type_name == "DepthFrame":
-            stored, encoding = self._zstd.compress(payload), ZSTD
         with self._lock:
             if not self._open:
                 return
+            if not o.raw and type_name == "DepthFrame":  # a compressor is not thread-safe
+                stored, encoding = self._zstd.compress(payload), ZSTD
             fox: list[foxglove_view.Out] = []
             if o.foxglove and msg is not None and self._view.wants(key):
                 if not self._view.description_sent:
