@@ -88,6 +88,15 @@ def peek_type(payload: bytes | memoryview) -> str:
     return str(_unpack(payload)[0]["t"])
 
 
+def peek_stamp(payload: bytes | memoryview) -> int:
+    """The header stamp in a payload, without validating the message."""
+    body = _unpack(payload)[0]["d"]
+    stamp = body.get("header", {}).get("stamp_ns") if isinstance(body, dict) else None
+    if not isinstance(stamp, int):
+        raise DecodeError("no header stamp")
+    return stamp
+
+
 def _unpack(payload: bytes | memoryview) -> tuple[dict[str, Any], int]:
     if len(payload) < _PREFIX.size:
         raise DecodeError("payload too short")
@@ -142,3 +151,26 @@ def decode(payload: bytes | memoryview, expected: type[M]) -> M:
         return expected.model_validate(body)
     except (ValidationError, RecursionError) as exc:
         raise DecodeError(str(exc)[:2000]) from exc
+
+
+def restamp(payload: bytes | memoryview, stamp_ns: int) -> bytes:
+    """The same message stamped ``stamp_ns``, its ``origin_stamp_ns`` (unless 0 = none) moved
+    by as much, so the latency between them is kept; the arrays are copied, never decoded.
+
+    A replay uses it to make recorded traffic look sent now, with the latencies it had.
+    """
+    header, base = _unpack(payload)
+    body = header["d"]
+    stamps = body.get("header") if isinstance(body, dict) else None
+    if not isinstance(stamps, dict) or not isinstance(stamps.get("stamp_ns"), int):
+        raise DecodeError("no header stamp to move")
+    shift_ns = stamp_ns - stamps["stamp_ns"]
+    stamps["stamp_ns"] = max(0, stamp_ns)
+    origin = stamps.get("origin_stamp_ns", 0)
+    if isinstance(origin, int) and origin > 0:
+        stamps["origin_stamp_ns"] = max(0, origin + shift_ns)
+    packed = msgpack.packb(header)
+    start = _PREFIX.size + len(packed)
+    new_base = -(-start // _ALIGN) * _ALIGN
+    arrays = memoryview(payload)[base:]
+    return b"".join((_PREFIX.pack(MAGIC, len(packed)), packed, _ZEROS[: new_base - start], arrays))
