@@ -11,6 +11,7 @@ tests the no-depth path, not its own speed.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
 
@@ -81,11 +82,12 @@ def test_depthless_playback_engages_and_drives_the_sim_robot(tmp_path: Path) -> 
     )
     kept: dict[str, list[bytes]] = {}
     watched = (keys.HAND_POSE, keys.MODE_STATE, keys.BODY_COMMAND, keys.BODY_STATE)
+
+    def keeper(name: str) -> Callable[[str, bytes], None]:
+        return lambda _key, payload: kept.setdefault(name, []).append(payload)
+
     for topic in watched:
-        bus.subscribe_raw(
-            topic.pattern(bus.robot),
-            lambda _k, payload, name=topic.name: kept.setdefault(name, []).append(payload),
-        )
+        bus.subscribe_raw(topic.pattern(bus.robot), keeper(topic.name))
 
     def messages(topic: keys.Topic[M]) -> list[M]:
         return [decode(p, topic.message) for p in kept.get(topic.name, [])]

@@ -18,12 +18,12 @@ from typing import Any
 import pytest
 
 from hyperpalm_runtime.testing import loopback_router, peer_env
-from hyperpalm_tools.launcher import BY_NAME
+from hyperpalm_tools.launcher import by_name
 
 pytestmark = [
     pytest.mark.integration,
     pytest.mark.skipif(
-        not {"camera", "gesture", "pose", "modes", "gait", "servo_bridge"} <= set(BY_NAME),
+        not {"camera", "gesture", "pose", "modes", "gait", "servo_bridge"} <= set(by_name()),
         reason="needs the whole pipeline installed",
     ),
 ]

@@ -15,6 +15,7 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -59,7 +60,7 @@ def main() -> None:
     hands = split(held_out=args.split == "held-out")
     e = ManyHands()
     runs: dict[str, list[Run]] = {name: [] for name in MAKERS}
-    rows = []
+    rows: list[dict[str, Any]] = []
     started = time.time()
     for i, case in enumerate(cases(hands, args.n, args.seed)):
         out = run_case(MAKERS, case, e)
