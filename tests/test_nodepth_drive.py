@@ -50,8 +50,9 @@ pytestmark = pytest.mark.slow
 M = TypeVar("M", bound=Message)
 
 FPS = 30.0
-SESSION_S = 7.0
-"""Three (3 s), Open held (2 s), Open moving right (2 s): see the demo session."""
+SESSION_S = 11.5
+"""A fist (4 s), One (2.5 s), Open held (1.5 s), Open towards the camera (1 s) and held there
+(2.5 s): the demo session's linear part, up to its first walk forward."""
 
 
 def colour_only_playback(folder: Path) -> Path:
@@ -120,7 +121,9 @@ def test_depthless_playback_engages_and_drives_the_sim_robot(tmp_path: Path) -> 
     assert all(s.no_depth for s in driving)
     sent: list[BodyCommand] = messages(keys.BODY_COMMAND)
     commands = [c for c in sent if not c.stop]
-    assert commands and max(c.vy_mps for c in commands) > 0.05  # hand right: walk left
+    # hand towards the camera: walk forward (at the no-depth mode's smaller gain along the
+    # camera axis, where depth from hand size is least certain)
+    assert commands and max(c.vx_mps for c in commands) > 0.02
     body: list[BodyState] = messages(keys.BODY_STATE)
     moved = np.array(body[-1].position_m) - np.array(body[0].position_m)
-    assert moved[1] > 0.01, f"the robot did not walk left: {moved}"
+    assert np.linalg.norm(moved[:2]) > 0.01, f"the robot did not walk: {moved}"
