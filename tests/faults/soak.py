@@ -220,7 +220,14 @@ def report(s: Soak) -> dict[str, object]:
 def run(
     duration_s: float = 600.0, estop_period_s: float = 20.0, log: Path | None = None
 ) -> dict[str, object]:
-    env = {"HYPERPALM_SERVO_BRIDGE_DRIVER": "sim", "HYPERPALM_CAMERA_DRIVER": "demo"}
+    # As the pipeline fault tests (conftest.PIPELINE_ENV): a soak measures leaks, losses and
+    # backlog, not a slow machine, so modes' rate and latency interlock is relaxed.
+    env = {
+        "HYPERPALM_SERVO_BRIDGE_DRIVER": "sim",
+        "HYPERPALM_CAMERA_DRIVER": "demo",
+        "HYPERPALM_MODES_MIN_INPUT_HZ": "4",
+        "HYPERPALM_MODES_MAX_LATENCY_MS": "600",
+    }
     log = log or Path(tempfile.mkdtemp(prefix="hp-soak-")) / "soak.log"
     with rig(SERVICES, env, log) as r:
         assert wait_for(lambda: all(r.health_from(n, 0) for n in SERVICES), timeout_s=120), (
