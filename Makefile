@@ -10,22 +10,39 @@ export UV_LINK_MODE ?= copy
 # where a CPU build of torch lies (training only); any pip index with torch works too
 TORCH_WHEELS ?= /opt/wheels
 
-.PHONY: install demo test test-deps test-unit test-integration test-slim lint fmt typecheck \
+.PHONY: uv install install-runtime demo test test-deps test-unit test-integration test-slim lint fmt typecheck \
         bench train-gesture loso-gesture gesture-torch hand-model schemas clean
 
-## install: every package of the workspace in .venv, plus the hand-landmark model bundle
-install:
-	@$(PYTHON) -m uv --version >/dev/null 2>&1 || $(PYTHON) -m pip install --quiet 'uv>=0.4,<1'
-	$(UV) sync --frozen --all-packages --all-extras
+## install: every package of the workspace in .venv with every extra and the dev tools (ruff,
+## mypy, pytest, Playwright: the root's `dev` group), plus the hand-landmark model bundle
+# An environment made before the lock dropped mediapipe's opencv-contrib-python lost `cv2/` when
+# uv removed that package (both unpack into it): the second line puts the headless build back.
+SYNC_ALL := $(UV) sync --frozen --all-packages --all-extras
+install: uv
+	$(SYNC_ALL)
+	@$(RUN) python -c "import cv2" 2>/dev/null || $(SYNC_ALL) --reinstall-package opencv-python-headless
 	$(MAKE) --no-print-directory hand-model
+
+## install-runtime: only what runs (every service and the `hyperpalm` tools, the MuJoCo sim for
+## the demo), no dev tools; --inexact keeps whatever a `make install` added before
+RUNTIME_EXTRAS := --extra sim
+SYNC_RUNTIME := $(UV) sync --frozen --all-packages --no-dev --inexact $(RUNTIME_EXTRAS)
+install-runtime: uv
+	$(SYNC_RUNTIME)
+	@$(RUN) python -c "import cv2" 2>/dev/null || $(SYNC_RUNTIME) --reinstall-package opencv-python-headless
+	$(MAKE) --no-print-directory hand-model
+
+uv:
+	@$(PYTHON) -m uv --version >/dev/null 2>&1 || $(PYTHON) -m pip install --quiet 'uv>=0.4,<1'
 
 ## hand-model: build and cache MediaPipe's HandLandmarker .task from the mediapipe 0.10.21 wheel
 hand-model:
 	@if $(RUN) python -c "import hyperpalm_gesture.model_bundle" 2>/dev/null; then \
 	  $(RUN) python -m hyperpalm_gesture.model_bundle; fi
 
-## demo: install, then the whole pipeline on the built-in demo source with the simulated robot
-demo: install
+## demo: the runtime install, then the whole pipeline on the built-in demo source with the
+## simulated robot
+demo: install-runtime
 	$(RUN) hyperpalm demo $(DEMO_ARGS)
 
 ## test: install what the tests need, then lint, type-check and run the whole suite

@@ -149,6 +149,24 @@ def test_link_config_on_a_copied_directory_points_at_the_copy(
     zenoh.Config.from_file(str(copy / "robot.json5"))
 
 
+def test_configs_for_the_compose_routers_name_the_mounted_directory(tmp_path: Path) -> None:
+    # The compose routers mount the certificate directory at /certs: the configs must name the
+    # files there, and the rest of each config is the same as for a router on the host.
+    d = tmp_path / "certs"
+    assert main(["certs", str(d), "--robot-host", "jetson.local", "--mount", "/certs"]) == 0
+    for role, ident in (("robot", "robot"), ("operator", "operator")):
+        tls = _config(d / f"{role}.json5")["transport"]
+        assert isinstance(tls, dict)
+        files = set(tls["link"]["tls"].values()) - {True}
+        assert files == {"/certs/ca.pem", f"/certs/{ident}.pem", f"/certs/{ident}.key"}, role
+        assert (d / f"{ident}.pem").is_file() and (d / f"{ident}.key").is_file()
+    robot = _config(d / "robot.json5")["listen"]
+    assert robot == {"endpoints": ["tls/0.0.0.0:7448", "tcp/127.0.0.1:7447"]}
+    operator = _config(d / "operator.json5")
+    assert operator["listen"] == {"endpoints": ["tcp/127.0.0.1:7447"]}
+    assert operator["connect"] == {"endpoints": ["tls/jetson.local:7448"]}
+
+
 def test_a_config_file_keeps_its_mode_unless_settings_name_one(certs_dir: Path) -> None:
     robot_file = certs_dir / "robot.json5"
     kept = zenoh_config(RuntimeSettings(zenoh_config=robot_file))

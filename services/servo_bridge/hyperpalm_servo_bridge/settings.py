@@ -5,10 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import SettingsConfigDict
 
 from hyperpalm_runtime.settings import HyperpalmSettings
+from hyperpalm_servo_bridge.drivers.base import names as driver_names
 
 
 class ServoBridgeSettings(HyperpalmSettings):
@@ -77,3 +78,12 @@ class ServoBridgeSettings(HyperpalmSettings):
         ge=1,
         description="consecutive ticks with a driver failure that latch the e-stop",
     )
+
+    @field_validator("driver")
+    @classmethod
+    def _known_driver(cls, v: str) -> str:
+        # A misspelt driver fails when the settings load (and in the compose test), not later
+        # inside the service's start-up.
+        if v not in driver_names():
+            raise ValueError(f"unknown servo driver {v!r}; known: {', '.join(driver_names())}")
+        return v

@@ -20,3 +20,9 @@ def test_hardware_drivers_need_a_calibration_file() -> None:
     for name in ("pca9685", "feetech", "dynamixel"):
         with pytest.raises(ValueError, match="CALIBRATION_FILE"):
             build_driver(ServoBridgeSettings(driver=name, calibration_file=None))
+
+
+def test_an_unknown_driver_is_a_settings_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("HYPERPALM_SERVO_BRIDGE_DRIVER", "pca9586")
+    with pytest.raises(ValueError, match=r"unknown servo driver 'pca9586'.*pca9685"):
+        ServoBridgeSettings()

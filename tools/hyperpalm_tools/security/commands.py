@@ -20,10 +20,16 @@ from hyperpalm_tools.security.link_config import (
 )
 
 ROLES = ("robot", "operator", "observer")
+MOUNT_HELP = (
+    "where the routers see this directory, written into the configs "
+    "(/certs for the compose files; default: its real path here)"
+)
 
 
-def _tls(directory: Path, role: str) -> TlsFiles:
-    d = directory.resolve()
+def _tls(directory: Path, role: str, mount: Path | None = None) -> TlsFiles:
+    """The files of ``role``, named where the process that reads them sees ``directory``:
+    ``mount`` inside a container (``/certs`` in the compose files), else its real path."""
+    d = mount or directory.resolve()
     return TlsFiles(ca=d / "ca.pem", cert=d / f"{role}.pem", key=d / f"{role}.key")
 
 
@@ -34,13 +40,14 @@ def link_config(
     port: int = LINK_PORT,
     bind: str = "0.0.0.0",
     local_listen: list[str] | None = None,
+    mount: Path | None = None,
 ) -> tuple[dict[str, Any], str]:
     """The zenoh config for ``role`` using the certificates in ``directory``, and a title.
 
     The robot id and the operator identity are read back from the certificates, so a
     directory copied to another machine yields matching files there.
     """
-    tls = _tls(directory, role)
+    tls = _tls(directory, role, mount)
     robot = common_name(directory / "robot.pem")
     if role == "robot":
         operator_cn = common_name(directory / "operator.pem")
@@ -55,11 +62,15 @@ def link_config(
 
 
 def write_link_configs(
-    directory: Path, robot_host: str, port: int = LINK_PORT, bind: str = "0.0.0.0"
+    directory: Path,
+    robot_host: str,
+    port: int = LINK_PORT,
+    bind: str = "0.0.0.0",
+    mount: Path | None = None,
 ) -> list[Path]:
     out = []
     for role in ROLES:
-        conf, title = link_config(role, directory, robot_host, port, bind)
+        conf, title = link_config(role, directory, robot_host, port, bind, mount=mount)
         out.append(write_config(directory / f"{role}.json5", conf, title))
     return out
 
@@ -80,7 +91,10 @@ def cmd_certs(args: argparse.Namespace) -> int:
         return 1
     hosts = args.robot_host or []
     certs = write_cert_set(directory, args.robot, args.operator, args.observer, hosts, args.days)
-    files = write_link_configs(directory, hosts[0] if hosts else "localhost", args.port, args.bind)
+    mount = Path(args.mount) if args.mount else None
+    files = write_link_configs(
+        directory, hosts[0] if hosts else "localhost", args.port, args.bind, mount
+    )
     print(f"CA and identities in {certs.directory}:")
     for ident in (certs.robot, certs.operator, certs.observer):
         print(f"  {ident.name:<12} {ident.cert.name} {ident.key.name}")
@@ -91,7 +105,13 @@ def cmd_certs(args: argparse.Namespace) -> int:
 
 def cmd_link_config(args: argparse.Namespace) -> int:
     conf, title = link_config(
-        args.role, Path(args.certs), args.robot_host, args.port, args.bind, args.local_listen
+        args.role,
+        Path(args.certs),
+        args.robot_host,
+        args.port,
+        args.bind,
+        args.local_listen,
+        Path(args.mount) if args.mount else None,
     )
     out = Path(args.out) if args.out else Path(args.certs) / f"{args.role}.json5"
     write_config(out, conf, title)
@@ -121,6 +141,7 @@ def add_parsers(sub: Any) -> None:
     p.add_argument("--bind", default="0.0.0.0", help="address the robot's TLS listener binds")
     p.add_argument("--days", type=int, default=DEFAULT_DAYS)
     p.add_argument("--force", action="store_true", help="replace an existing CA")
+    p.add_argument("--mount", default=None, help=MOUNT_HELP)
     p.set_defaults(func=cmd_certs)
 
     p = sub.add_parser("link-config", help="write one side's zenoh config from a cert directory")
@@ -135,5 +156,6 @@ def add_parsers(sub: Any) -> None:
         default=None,
         help=f"loopback endpoints for local services (default {LOCAL_ROUTER})",
     )
+    p.add_argument("--mount", default=None, help=MOUNT_HELP)
     p.add_argument("--out", default=None, help="output file (default <certs>/<role>.json5)")
     p.set_defaults(func=cmd_link_config)
