@@ -1,4 +1,7 @@
-"""Shared fixtures: the shared data folder and the landmarker bundle, each skipped if absent."""
+"""Shared fixtures: the landmarker bundle (built by `make install`; skipped if absent).
+
+The gesture tests read the sample shipped in tests/data, never the shared data folder, so they
+run in any clone with or without HYPERPALM_DATA."""
 
 from __future__ import annotations
 
@@ -8,15 +11,6 @@ import pytest
 
 from hyperpalm_gesture.model_bundle import default_task_path
 from hyperpalm_gesture.settings import GestureSettings
-from hyperpalm_gesture.training.data import data_root
-
-
-@pytest.fixture(scope="session")
-def shared_data() -> Path:
-    root = data_root()
-    if not (root / "gestures").is_dir():
-        pytest.skip(f"shared data not found at {root} (set HYPERPALM_DATA)")
-    return root
 
 
 @pytest.fixture(scope="session")

@@ -121,5 +121,33 @@ def test_cli_fetch_and_verify(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     assert cli.main(["data", "fetch", "--dest", str(tmp_path / "d2")]) == 2  # no source
 
 
-def test_real_data_folder_matches_the_manifest(shared_data: Path) -> None:
-    assert df.verify(shared_data) == []
+SAMPLE = Path(__file__).parent / "data"
+
+
+def test_the_shipped_sample_comes_from_the_manifests_sources() -> None:
+    # Runs in any clone: the photos are byte-for-byte manifest files, and every sampled
+    # keypoint row names a manifest source.
+    manifest = df.load_manifest()
+    by_hash = {f["sha256"]: f for f in df.manifest_files(manifest)}
+    photos = sorted((SAMPLE / "person").rglob("*.JPG"))
+    assert len(photos) == 10
+    for photo in photos:
+        entry = by_hash.get(df.sha256_file(photo))
+        assert entry is not None, f"{photo.name} is not a manifest file"
+        assert entry["bytes"] == photo.stat().st_size
+        assert entry["path"].endswith(photo.name.split("_", 1)[1]), (photo.name, entry["path"])
+    repos = {src["repository"] for src in manifest["sources"]}
+    rows = (SAMPLE / "keypoints_sample.csv").read_text().splitlines()[1:]
+    assert len(rows) == 272 and {r.split(",", 1)[0] for r in rows} <= repos
+
+
+def test_a_data_folder_is_checked_against_the_manifest_where_there_is_one() -> None:
+    # The full data folder (HYPERPALM_DATA, or shared/data beside the clone, as in CI) must
+    # match the manifest file for file. A clone without one has nothing to check, which
+    # `hyperpalm data verify` reports as every file missing rather than as a pass.
+    root = df.default_source()
+    if root is not None and (Path(root) / "gestures").is_dir():
+        assert df.verify(Path(root)) == []
+    else:
+        problems = df.verify(Path("/nonexistent-hyperpalm-data"))
+        assert len(problems) == len(df.manifest_files(df.load_manifest()))

@@ -21,8 +21,10 @@ def test_the_crop_gives_the_full_frame_pose(method: str, tilted_hand: PosedHand)
     crop = create_estimator(method).estimate(cuv, cdepth, ck)
     assert full is not None and crop is not None
     assert cdepth.size < raw.size / 4, "the crop is much smaller than the frame"
-    np.testing.assert_allclose(crop.position_m, full.position_m, atol=1e-9)
-    np.testing.assert_allclose(crop.rotation, full.rotation, atol=1e-9)
+    # The same pixels either way; only the order of BLAS's sums may differ, which its SVDs and
+    # least squares amplify by their condition number: a micron / 1e-6 holds on any BLAS.
+    np.testing.assert_allclose(crop.position_m, full.position_m, atol=1e-6)
+    np.testing.assert_allclose(crop.rotation, full.rotation, atol=1e-6)
     assert crop.quality == pytest.approx(full.quality)
 
 

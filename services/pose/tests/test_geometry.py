@@ -14,8 +14,9 @@ def test_kabsch_recovers_motion() -> None:
     r = random_rotation(rng)
     t = np.array([0.1, -0.2, 0.5])
     r_est, t_est = kabsch(src, src @ r.T + t)
-    # 1e-5°: exact up to floating point on any BLAS (one CPU's gave 1.7e-6°).
-    assert geodesic_deg(r_est, r) < 1e-5 and np.allclose(t_est, t)
+    # Exact up to floating point; the geodesic takes an arccos near 1, which turns a few ULPs of
+    # the trace into ~1e-6° (one CPU's BLAS gave 1.7e-6°), so 1e-4° holds on any BLAS.
+    assert geodesic_deg(r_est, r) < 1e-4 and np.allclose(t_est, t)
 
 
 def test_reference_orientation_is_right_handed() -> None:
