@@ -31,13 +31,18 @@ services:
     # The robot's router: loopback TCP for the services here, the mutual-TLS listener for the
     # PC's router, and the access control that lets only the operator send control keys
     # (robot.json5 from `hyperpalm certs ... --mount /certs`, with ca.pem, robot.pem, robot.key).
-    image: eclipse/zenoh:1.10.2
+    image: hyperpalm/robot:0.1.0
     platform: linux/arm64
+    build:
+      context: .
+      dockerfile: docker/robot.Dockerfile
     network_mode: host
     restart: unless-stopped
     volumes:
       - ${HYPERPALM_CERTS:-./certs}:/certs:ro
-    command: ["-c", "/certs/robot.json5"]
+    # The runtime's router (the zenoh of the services, and the one the fault table and the
+    # security tests ran), in this machine's image.
+    command: ["python", "-m", "hyperpalm_runtime.router", "--config", "/certs/robot.json5"]
 
   gait:
     <<: *robot

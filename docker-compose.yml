@@ -29,12 +29,17 @@ services:
   router:
     # The PC's router: loopback TCP for the services above, mutual TLS to the robot's router
     # (operator.json5 from `hyperpalm certs ./certs --robot-host <jetson> --mount /certs`).
-    image: eclipse/zenoh:1.10.2
+    image: hyperpalm/operator:0.1.0
+    build:
+      context: .
+      dockerfile: docker/operator.Dockerfile
     network_mode: host
     restart: unless-stopped
     volumes:
       - ${HYPERPALM_CERTS:-./certs}:/certs:ro
-    command: ["-c", "/certs/operator.json5"]
+    # The runtime's router (the zenoh of the services, and the one the fault table and the
+    # security tests ran), in this machine's image.
+    command: ["python", "-m", "hyperpalm_runtime.router", "--config", "/certs/operator.json5"]
 
   camera:
     <<: *operator

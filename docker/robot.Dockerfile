@@ -14,7 +14,7 @@ COPY services/servo_bridge services/servo_bridge
 COPY libs/camera_drivers libs/camera_drivers
 COPY services/robot_camera services/robot_camera
 RUN uv pip install --system --no-cache ./schemas ./runtime ./robot ./libs/camera_drivers \
-    ./services/gait './services/servo_bridge[pca9685,dynamixel,imu]' \
+    ./services/gait './services/servo_bridge[pca9685,imu]' \
     './services/robot_camera[webcam]'
 WORKDIR /app
 # No tools here (no `hyperpalm` command, mcap or cryptography): compose names each command;

@@ -211,23 +211,17 @@ def test_one_router_per_machine_on_the_generated_mutual_tls_config(tmp_path: Pat
     for role, files in (("operator", STACKS["operator"]), ("robot", STACKS["robot-dry-run"])):
         services = _resolved(files)
         router = services["router"]
-        assert router["image"].startswith("eclipse/zenoh:"), role
+        # the runtime's router in the machine's own image: the services' zenoh, and the command
+        # tests/security/test_link.py and the fault rig run with the same generated configs
+        assert router["build"]["dockerfile"] == f"docker/{role}.Dockerfile", role
         assert "./certs:/certs:ro" in router["volumes"], role
-        assert router["command"] == ["-c", f"/certs/{role}.json5"], role
+        config = f"/certs/{role}.json5"
+        assert router["command"] == ["python", "-m", "hyperpalm_runtime.router", "--config", config]
         assert (certs / f"{role}.json5").is_file()
         assert f'"/certs/{role}.key"' in (certs / f"{role}.json5").read_text()
         for name, svc in services.items():
             if name != "router":
                 assert svc["environment"]["HYPERPALM_ZENOH_CONNECT"] == LOCAL_ROUTER, name
-
-
-def test_router_image_matches_the_zenoh_library() -> None:
-    lib = importlib.metadata.version("eclipse-zenoh")
-    for files in (STACKS["operator"], STACKS["robot-dry-run"]):
-        image = _resolved(files)["router"]["image"]
-        tag = image.split(":")[1]
-        assert image.startswith("eclipse/zenoh:") and tag.split(".")[0] == "1"
-        assert tag.split(".")[:2] == lib.split(".")[:2], f"router {tag} vs library {lib}"
 
 
 def test_every_entry_point_and_file_exists() -> None:

@@ -236,7 +236,8 @@ class Rig:
             path = router_file(self.dir, "robot", self.robot_port, [])
         else:
             path = router_file(self.dir, "operator", self.operator_port, [self.proxy.endpoint])
-        argv = [sys.executable, "-m", "hyperpalm_tools", "router", "--config", str(path)]
+        # the command each machine's router runs in the compose files
+        argv = [sys.executable, "-m", "hyperpalm_runtime.router", "--config", str(path)]
         self.launchers[side].start(f"router_{side}", argv)
         port = self.robot_port if side == "robot" else self.operator_port
         assert wait_for(lambda: port_open("127.0.0.1", port), timeout_s=20), f"{side} router"

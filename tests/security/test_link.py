@@ -134,14 +134,16 @@ def test_operator_name_from_another_ca_cannot_connect(
 
 
 def test_router_command_runs_the_robot_config(link: Link, tmp_path: Path) -> None:
-    """`hyperpalm router --config robot.json5` as its own process enforces the same rules."""
+    """The robot's router as compose runs it (`python -m hyperpalm_runtime.router --config
+    robot.json5`, the function `hyperpalm router` calls), as its own process, enforces the same
+    rules."""
     tls_port, local_port = free_port(), free_port()
     local = f"tcp/127.0.0.1:{local_port}"
     conf, _ = link_config(
         "robot", link.certs.directory, "localhost", tls_port, "127.0.0.1", [local]
     )
     robot_file = write_config(tmp_path / "robot.json5", conf, "robot")
-    cmd = [sys.executable, "-m", "hyperpalm_tools", "router", "--config", str(robot_file)]
+    cmd = [sys.executable, "-m", "hyperpalm_runtime.router", "--config", str(robot_file)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     robot_side = operator = observer = None
     try:

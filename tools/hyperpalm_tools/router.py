@@ -1,28 +1,5 @@
-"""A Zenoh router in a Python session, for a machine where no zenohd is installed."""
+"""``hyperpalm router``: the runtime's router (hyperpalm_runtime.router), here for the CLI."""
 
-from __future__ import annotations
+from hyperpalm_runtime.router import run_router
 
-import logging
-import signal
-import threading
-
-import zenoh
-
-from hyperpalm_runtime.zenoh_bus import router_config
-
-log = logging.getLogger("hyperpalm.router")
-
-
-def run_router(listen: list[str], config_file: str | None = None) -> None:
-    """Route until SIGINT/SIGTERM; a config file (e.g. a secure-link one) replaces ``listen``."""
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    conf = zenoh.Config.from_file(config_file) if config_file else router_config(listen)
-    session = zenoh.open(conf)
-    where = config_file or ", ".join(listen)
-    log.info("zenoh router %s listening on %s", session.zid(), where)
-    try:
-        stop.wait()
-    finally:
-        session.close()
+__all__ = ["run_router"]

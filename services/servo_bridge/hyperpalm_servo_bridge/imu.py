@@ -11,6 +11,10 @@ AXIS_MAP_CONFIG 0x41 and AXIS_MAP_SIGN 0x42 (writable in CONFIG; the placements 
 section 3.4, P1 the default); QUA_DATA_W_LSB 0x20..0x27 (w, x, y, z, int16 little-endian,
 2^14 LSB per unit).
 
+Not Adafruit's adafruit-circuitpython-bno055, for the PCA9685 driver's reason (Blinka's layers
+for a few register reads); smbus2 reads the same registers, and tests/test_imu.py checks the
+sequence against a fake chip that follows the datasheet.
+
 Bring-up: mount the board, pick the placement whose x points forward and z up, then tilt the
 robot by hand and check the signs with ``hyperpalm echo 'hyperpalm/*/robot/body_state'``
 (nose down = positive pitch, left side down = negative roll) *before* letting the gait use it.

@@ -12,6 +12,8 @@ MANIFEST = ServiceManifest(
     subscribes=(keys.JOINT_TARGETS, keys.ESTOP, keys.ESTOP_RESET),
     publishes=(keys.JOINT_STATES, keys.BODY_STATE, keys.SAFETY_STATE, keys.ROBOT_CAMERA),
     serves=(keys.CLOCK_QUERY,),
-    extras=("pca9685", "dynamixel", "imu"),
+    # smbus2 for the I2C parts; the serial buses need only pyserial (the vendor SDKs are test
+    # oracles for the packet layers: the root's dev group)
+    extras=("pca9685", "imu"),
     fake={"driver": "dry-run"},
 )

@@ -149,3 +149,61 @@ def test_scs_series_reads_each_servo_big_endian(pty_servo: Any, serial_link: Any
         ft.ADDR_GOAL_POSITION, [(1, H("00 64")), (2, H("00 c8")), (3, H("01 2c"))]
     )
     assert pty_servo.wait_for(lambda got: got == want) == want
+
+
+class CapturePort:
+    """What feetech-servo-sdk's packet handler writes, without a serial port."""
+
+    is_using = False
+    sent = b""
+
+    def clearPort(self) -> None:
+        pass
+
+    def writePort(self, packet: list[int]) -> int:
+        self.sent = bytes(packet)
+        self.is_using = False  # tx-only calls leave the port claimed for the reply
+        return len(packet)
+
+    def setPacketTimeout(self, length: int) -> None:
+        pass
+
+
+@pytest.mark.parametrize(("series", "end"), [("sts", 0), ("scs", 1)])
+def test_matches_the_feetech_sdk_byte_for_byte(series: ft.Series, end: int) -> None:
+    # feetech-servo-sdk (scservo_sdk, the one LeRobot drives its Feetech arms with) is installed
+    # with the dev tools; its byte order is a module-wide switch (0 little-endian STS, 1 SCS).
+    sdk = pytest.importorskip("scservo_sdk")
+    port = CapturePort()
+    handler = sdk.PacketHandler(end)
+    try:
+        for servo_id, value in ((1, 2048), (7, 0), (12, 4095), (3, 1304)):
+            word = sdk.SCS_TOSCS(value, 15) if series == "sts" else value
+            handler.write2ByteTxOnly(port, servo_id, ft.ADDR_GOAL_POSITION, word)
+            ours = ft.write_packet(servo_id, ft.ADDR_GOAL_POSITION, ft.encode_word(value, series))
+            assert port.sent == ours, (servo_id, value)
+            handler.readTx(port, servo_id, ft.ADDR_PRESENT_POSITION, 2)
+            assert port.sent == ft.read_packet(servo_id, ft.ADDR_PRESENT_POSITION, 2)
+        handler.write1ByteTxOnly(port, 5, ft.ADDR_TORQUE_ENABLE, 1)
+        assert port.sent == ft.write_packet(5, ft.ADDR_TORQUE_ENABLE, b"\x01")
+        if series == "sts":  # sign-magnitude words, both ways
+            for value in (-1, -2048, 300):
+                raw = ft.encode_word(value, "sts")
+                assert raw == bytes((sdk.SCS_LOBYTE(sdk.SCS_TOSCS(value, 15)),
+                                     sdk.SCS_HIBYTE(sdk.SCS_TOSCS(value, 15))))  # fmt: skip
+                assert ft.decode_word(raw, "sts") == sdk.SCS_TOHOST(
+                    sdk.SCS_MAKEWORD(raw[0], raw[1]), 15
+                )
+        items = [(i, ft.encode_word(100 * i, series)) for i in (1, 2, 3, 12)]
+        group = sdk.GroupSyncWrite(port, handler, ft.ADDR_GOAL_POSITION, 2)
+        for i, data in items:
+            assert group.addParam(i, list(data))
+        group.txPacket()
+        assert port.sent == ft.sync_write_packet(ft.ADDR_GOAL_POSITION, items)
+        reader = sdk.GroupSyncRead(port, handler, ft.ADDR_PRESENT_POSITION, 2)
+        for i in (1, 2, 3, 12):
+            assert reader.addParam(i)
+        reader.txPacket()
+        assert port.sent == ft.sync_read_packet(ft.ADDR_PRESENT_POSITION, 2, [1, 2, 3, 12])
+    finally:
+        sdk.SCS_SETEND(0)

@@ -4,6 +4,13 @@ Packet: FF FF ID LEN INSTR PARAMS... CHECKSUM, LEN = len(PARAMS) + 2,
 CHECKSUM = ~(ID + LEN + INSTR + sum(PARAMS)) & 0xFF. Replies carry an error byte in
 place of INSTR. STS servos store words little-endian with bit 15 as the sign; SCS big-endian.
 Addresses (SMS/STS memory table): torque enable 0x28, goal position 0x2A, present position 0x38.
+
+The packet layer is our own, not feetech-servo-sdk's (``scservo_sdk``, the one LeRobot uses):
+that SDK keeps the byte order in a module-wide global (``SCS_SETEND``, so STS and SCS cannot be
+told apart per bus) and owns the serial port through its ``PortHandler``, while the bridge's bus
+drivers share one serial layer with deadlines and resync on noise (serial_link.py, bus_driver.py)
+that the fault tests drive over pseudo-terminals. The frames are the same: tests/test_feetech.py
+compares ours with the SDK's byte for byte for STS and SCS (read, write, sync read, sync write).
 """
 
 from __future__ import annotations

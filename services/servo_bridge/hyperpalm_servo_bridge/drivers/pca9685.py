@@ -4,6 +4,15 @@ Registers (NXP datasheet): MODE1 0x00 (RESTART 0x80, AI 0x20, SLEEP 0x10), MODE2
 (OUTDRV 0x04), LEDn_ON_L = 0x06 + 4n, then ON_H, OFF_L, OFF_H (bit 4 of *_H = full on/off),
 ALL_LED_OFF_H 0xFD, PRE_SCALE 0xFE = round(osc / (4096 * f)) - 1, writable only asleep.
 Hobby servos cannot report position, so ``read_positions`` returns None.
+
+Not Adafruit's adafruit-circuitpython-pca9685: it reaches the bus through Blinka (Adafruit-Blinka
+with its platform detection, busio and board layers, pyftdi, binho-host-adapter and sysv_ipc, a
+C extension, on Linux) for
+what is a handful of register writes, and it takes pulse widths as 16-bit duty cycles rather
+than the calibration's microseconds. smbus2 talks to /dev/i2c-N directly. The register
+sequence is the datasheet's, as Adafruit's is (sleep, PRE_SCALE = round(osc / (4096 f)) - 1,
+wake, then RESTART | AI); tests/test_pca9685.py checks it byte for byte against a fake bus that
+enforces the datasheet's rules, and the datasheet's own PRE_SCALE example.
 """
 
 from __future__ import annotations
