@@ -124,8 +124,12 @@ def summarise(
         name: {**br.dist(v for _, v in lat[name]), "what": what} for name, what in br.STAGES
     }
     span_s = (stop_ns - start_ns) / 1e9
-    e2e = lat["end to end → joint targets"]
-    back = br.backlog(e2e or lat["camera → gesture"], span_s, 1000.0 / fps)
+    # End to end when modes drove often enough for a fit; on a loaded machine the interlock may
+    # refuse most engagements, and the camera -> gesture chain (every frame) shows a backlog too.
+    chain = "end to end → joint targets"
+    if len(lat[chain]) < br.MIN_FIT_POINTS:
+        chain = "camera → gesture"
+    back = {**br.backlog(lat[chain], span_s, 1000.0 / fps), "chain": chain}
     cpu = {name: br.cpu_percent(rec.health.get(name, [])) for name in PIPELINE}
     cpu.update(extra_cpu)
     jitter = {n: br.loop_jitter(rec.health.get(n, []), start_ns) for n in ("gait", "servo_bridge")}

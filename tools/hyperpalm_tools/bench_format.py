@@ -54,7 +54,8 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
         ),
         (
             "backlog",
-            f"slope {_f(back['slope_ms_per_min'], 2)} ms/min, rise over run "
+            f"{back.get('chain', 'latency')}: slope {_f(back['slope_ms_per_min'], 2)} ms/min, "
+            "rise over run "
             f"{_f(back['rise_over_run_ms'])} ms, halves' p50 {_f(back['first_half_p50_ms'])} → "
             f"{_f(back['second_half_p50_ms'])} ms: {'GROWING' if back['growing'] else 'steady'}",
         ),

@@ -130,9 +130,12 @@ _TOPICS = tuple(
 )
 
 
+MIN_FIT_POINTS = 10
+
+
 def slope_ms_per_min(points: list[tuple[int, float]]) -> float:
     """Least-squares slope of latency against capture time, in ms per minute."""
-    if len(points) < 10:
+    if len(points) < MIN_FIT_POINTS:
         return float("nan")
     t = np.array([p[0] for p in points], dtype=np.float64) / 60e9
     y = np.array([p[1] for p in points], dtype=np.float64)
