@@ -93,6 +93,14 @@ def test_depthless_playback_engages_and_drives_the_sim_robot(tmp_path: Path) -> 
     def messages(topic: keys.Topic[M]) -> list[M]:
         return [decode(p, topic.message) for p in kept.get(topic.name, [])]
 
+    # The robot side first, until the bridge says ready, so the session's fist and One come after.
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline:
+        for svc in (modes, gait, bridge):
+            svc.tick(time.time_ns())
+        if modes.clutch.interlock.robot_ready(time.time_ns()):
+            break
+        time.sleep(0.01)
     frames = int(SESSION_S * FPS)
     next_frame = time.monotonic()
     for _ in range(frames):

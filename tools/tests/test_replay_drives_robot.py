@@ -28,7 +28,9 @@ pytestmark = [
     ),
 ]
 HP = [sys.executable, "-m", "hyperpalm_tools"]
-RECORD_S = 45.0
+RECORD_S = 60.0
+"""Longer than the demo session's 50 s loop by more than its linear part up to the first walk
+(One, Open, towards the camera: 7.5 s), so the recording has a whole walk wherever it starts."""
 LOADED_MACHINE_MODES = {
     "HYPERPALM_MODES_MIN_INPUT_HZ": "2",
     "HYPERPALM_MODES_MAX_LATENCY_MS": "1500",
