@@ -10,15 +10,13 @@ from xml.etree import ElementTree as ET
 
 from hyperpalm_robot.description import JOINT_NAMES, LEGS, ROBOT, RobotDescription, side_sign
 from hyperpalm_robot.kinematics import standing_angles
+from hyperpalm_robot.tree import fmt as _f
+from hyperpalm_robot.tree import leg_chain
 
 TIMESTEP_S = 0.002
 # Robot geoms collide with the floor only (contype 2 vs conaffinity 1); legs never self-collide.
 _ROBOT_CONTACT = {"contype": "2", "conaffinity": "1"}
 _VISUAL_ONLY = {"contype": "0", "conaffinity": "0", "group": "1"}
-
-
-def _f(*values: float) -> str:
-    return " ".join(f"{v:.6g}" for v in values)
 
 
 def _sub(parent: ET.Element, tag: str, **attrs: str) -> ET.Element:
@@ -36,31 +34,32 @@ def _leg(parent: ET.Element, leg: str, robot: RobotDescription) -> None:
         "frictionloss": _f(servo.frictionloss_nm),
         "limited": "true",
     }
-    hip = _sub(parent, "body", name=f"{leg}_hip_link", pos=_f(*robot.hip_position(leg)))
-    _sub(hip, "joint", name=f"{leg}_hip", axis="1 0 0",
+    j_hip, j_upper, j_lower, j_foot = leg_chain(leg, robot)
+    hip = _sub(parent, "body", name=j_hip.child, pos=_f(*j_hip.xyz))
+    _sub(hip, "joint", name=j_hip.name, axis=_f(*j_hip.axis or ()),
          range=_f(lim["hip"].lower_rad, lim["hip"].upper_rad), **joint_common)  # fmt: skip
     _sub(hip, "geom", type="cylinder", size=_f(0.022, d / 2), pos=_f(0, s * d / 2, 0),
          quat="0.7071068 0.7071068 0 0", mass=_f(robot.hip_link_mass_kg), rgba="0.2 0.2 0.2 1",
          **_VISUAL_ONLY)  # fmt: skip
 
-    upper = _sub(hip, "body", name=f"{leg}_upper_link", pos=_f(0, s * d, 0))
-    _sub(upper, "joint", name=f"{leg}_upper", axis="0 1 0",
+    upper = _sub(hip, "body", name=j_upper.child, pos=_f(*j_upper.xyz))
+    _sub(upper, "joint", name=j_upper.name, axis=_f(*j_upper.axis or ()),
          range=_f(lim["upper"].lower_rad, lim["upper"].upper_rad), **joint_common)  # fmt: skip
     _sub(upper, "geom", type="capsule", fromto=_f(0, 0, 0, 0, 0, -l1),
          size=_f(robot.leg_radius_m), mass=_f(robot.upper_mass_kg), rgba="0.85 0.45 0.1 1",
          **_VISUAL_ONLY)  # fmt: skip
 
-    lower = _sub(upper, "body", name=f"{leg}_lower_link", pos=_f(0, 0, -l1))
-    _sub(lower, "joint", name=f"{leg}_lower", axis="0 1 0",
+    lower = _sub(upper, "body", name=j_lower.child, pos=_f(*j_lower.xyz))
+    _sub(lower, "joint", name=j_lower.name, axis=_f(*j_lower.axis or ()),
          range=_f(lim["lower"].lower_rad, lim["lower"].upper_rad), **joint_common)  # fmt: skip
     _sub(lower, "geom", type="capsule", fromto=_f(0, 0, 0, 0, 0, -l2 + robot.foot_radius_m),
          size=_f(robot.leg_radius_m * 0.7), mass=_f(robot.lower_mass_kg * 0.8),
          rgba="0.3 0.3 0.35 1", **_VISUAL_ONLY)  # fmt: skip
-    _sub(lower, "geom", name=f"{leg}_foot", type="sphere", pos=_f(0, 0, -l2),
+    _sub(lower, "geom", name=j_foot.child, type="sphere", pos=_f(*j_foot.xyz),
          size=_f(robot.foot_radius_m), mass=_f(robot.lower_mass_kg * 0.2),
          friction=_f(robot.foot_friction, 0.02, 0.001), rgba="0.1 0.1 0.1 1",
          **_ROBOT_CONTACT)  # fmt: skip
-    _sub(lower, "site", name=f"{leg}_foot_site", pos=_f(0, 0, -l2), size="0.005")
+    _sub(lower, "site", name=f"{leg}_foot_site", pos=_f(*j_foot.xyz), size="0.005")
 
 
 def build_mjcf(robot: RobotDescription = ROBOT) -> str:

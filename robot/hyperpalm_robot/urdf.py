@@ -1,9 +1,8 @@
 """Generate a URDF of the robot from the description, for Foxglove's 3-D panel and RViz.
 
-The link and joint names, joint origins and axes are the MJCF's (``hyperpalm_robot.mjcf``):
-``trunk`` -> ``<leg>_hip_link`` -> ``<leg>_upper_link`` -> ``<leg>_lower_link`` -> ``<leg>_foot``,
-plus the fixed ``front_camera`` (optical frame: x right, y down, z forward). A recorder
-that publishes one transform per joint (``chain``) animates the model from joint states.
+The link and joint names, joint origins and axes are the MJCF's: both come from
+``hyperpalm_robot.tree``. A recorder that publishes one transform per joint (``chain``)
+animates the model from joint states.
 
 Run ``python -m hyperpalm_robot.urdf [out.urdf]`` to write it out.
 """
@@ -12,53 +11,11 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
 from xml.etree import ElementTree as ET
 
 from hyperpalm_robot.description import JOINT_NAMES, LEGS, ROBOT, RobotDescription, side_sign
-
-OPTICAL_QUAT_WXYZ = (0.5, -0.5, 0.5, -0.5)
-"""Rotation from the body frame (x forward, y left, z up) to a camera's optical frame."""
-
-
-@dataclass(frozen=True)
-class Joint:
-    """One joint of the tree: parent and child link, origin in the parent, rotation axis."""
-
-    name: str
-    parent: str
-    child: str
-    xyz: tuple[float, float, float]
-    axis: tuple[float, float, float] | None
-    """None for a fixed joint."""
-    quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
-
-
-def chain(robot: RobotDescription = ROBOT) -> list[Joint]:
-    """Every joint, movable ones in JOINT_NAMES order first, then the fixed ones."""
-    d, l1, l2 = robot.abduction_offset_m, robot.upper_length_m, robot.lower_length_m
-    moving: list[Joint] = []
-    fixed: list[Joint] = []
-    for leg in LEGS:
-        s = side_sign(leg)
-        moving += [
-            Joint(f"{leg}_hip", "trunk", f"{leg}_hip_link", robot.hip_position(leg), (1, 0, 0)),
-            Joint(f"{leg}_upper", f"{leg}_hip_link", f"{leg}_upper_link", (0, s * d, 0), (0, 1, 0)),
-            Joint(f"{leg}_lower", f"{leg}_upper_link", f"{leg}_lower_link", (0, 0, -l1), (0, 1, 0)),
-        ]
-        fixed.append(
-            Joint(f"{leg}_foot_joint", f"{leg}_lower_link", f"{leg}_foot", (0, 0, -l2), None)
-        )
-    fixed.append(
-        Joint("front_camera_joint", "trunk", "front_camera", robot.camera.position_m, None,
-              OPTICAL_QUAT_WXYZ)
-    )  # fmt: skip
-    assert [j.name for j in moving] == list(JOINT_NAMES)
-    return moving + fixed
-
-
-def _f(*values: float) -> str:
-    return " ".join(f"{v:.6g}" for v in values)
+from hyperpalm_robot.tree import chain
+from hyperpalm_robot.tree import fmt as _f
 
 
 def _rpy(q: tuple[float, float, float, float]) -> tuple[float, float, float]:

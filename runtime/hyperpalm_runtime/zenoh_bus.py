@@ -7,7 +7,7 @@ import json
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
 
 import zenoh
@@ -124,7 +124,11 @@ class ZenohBus(Bus):
         self._entities.append(self.session.declare_queryable(key, on_query))
 
     def query(self, key: str, expected: type[M], timeout_s: float = 1.0) -> M | None:
-        for reply in self.session.get(key, timeout=timeout_s):
+        return self._first_good(key, self.session.get(key, timeout=timeout_s), expected)
+
+    def _first_good(self, key: str, replies: Iterable[zenoh.Reply], expected: type[M]) -> M | None:
+        """The first reply that decodes as ``expected``; malformed ones are counted."""
+        for reply in replies:
             if reply.ok is None:
                 continue
             try:
@@ -170,14 +174,7 @@ class ZenohBus(Bus):
                 status = querier.matching_status
             if not status.matching:
                 return None
-            for reply in querier.get(payload=payload):
-                if reply.ok is None:
-                    continue
-                try:
-                    return decode(reply.ok.payload.to_bytes(), expected)
-                except DecodeError as exc:
-                    self.note_malformed(key, exc)
-            return None
+            return self._first_good(key, querier.get(payload=payload), expected)
         finally:
             with contextlib.suppress(Exception):
                 querier.undeclare()

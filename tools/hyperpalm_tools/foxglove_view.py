@@ -18,7 +18,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from hyperpalm_robot.urdf import Joint, build_urdf, chain
+from hyperpalm_robot.tree import Joint, chain
+from hyperpalm_robot.urdf import build_urdf
 from hyperpalm_schemas import (
     BodyState,
     ColorFrame,

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from mcap.reader import make_reader
 
-from hyperpalm_robot.urdf import chain
+from hyperpalm_robot.tree import chain
 from hyperpalm_schemas.rotations import quat_to_matrix
 from hyperpalm_tools import foxglove_view as fv
 
