@@ -17,12 +17,13 @@ SKIP = {".venv", "build", "node_modules", ".git"}
 
 
 def packages() -> list[Path]:
-    """Every top-level ``hyperpalm_*`` package directory of the workspace."""
-    found = []
-    for init in ROOT.rglob("hyperpalm_*/__init__.py"):
-        rel = init.relative_to(ROOT)
-        if SKIP.isdisjoint(rel.parts) and not init.parent.parent.name.startswith("hyperpalm_"):
-            found.append(init.parent)
+    """Every top-level ``hyperpalm_*`` package directory of the workspace (regular or, like
+    the tools, a namespace package: a directory of modules with no ``__init__.py``)."""
+    found = set()
+    for module in ROOT.rglob("hyperpalm_*/*.py"):
+        rel = module.relative_to(ROOT)
+        if SKIP.isdisjoint(rel.parts) and not module.parent.parent.name.startswith("hyperpalm_"):
+            found.add(module.parent)
     return sorted(found)
 
 
@@ -116,6 +117,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 def test_every_package_is_found() -> None:
     names = {p.name for p in packages()}
     assert {"hyperpalm_schemas", "hyperpalm_robot", "hyperpalm_pose", "hyperpalm_gait"} <= names
+    assert "hyperpalm_tools" in names  # a namespace package (no __init__.py)
 
 
 def test_the_walker_sees_a_cycle() -> None:
@@ -139,10 +141,12 @@ ALLOWED: dict[str, set[str]] = {
     "hyperpalm_runtime": {"hyperpalm_schemas"},
     "hyperpalm_robot": {"hyperpalm_schemas"},
     "hyperpalm_camera_drivers": {"hyperpalm_schemas"},
-    "hyperpalm_tools": {"hyperpalm_schemas", "hyperpalm_runtime"},
+    "hyperpalm_tools": {"hyperpalm_schemas", "hyperpalm_runtime", "hyperpalm_robot"},
 }
 """The layers: what each package may import. A service may import the libraries only: never
-another service, nor the tools (which the robot image does not install)."""
+another service, nor the tools (which the robot image does not install). The tools reach the
+services only through their entry points (``hyperpalm.services`` manifests and
+``hyperpalm.commands``), never by import."""
 
 
 def first_party_imports(package: Path) -> set[str]:

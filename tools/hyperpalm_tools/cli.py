@@ -437,20 +437,18 @@ def build_parser() -> argparse.ArgumentParser:
     add_param_parser(sub)
 
     add_bench_parser(sub)
-    add_gesture_parsers(sub)
+    add_plugin_parsers(sub)
     return parser
 
 
-def add_gesture_parsers(sub: Any) -> None:
-    """``hyperpalm data`` and ``hyperpalm enrol`` live in the gesture package (operator side
-    only: the robot side installs no gesture package, and then has neither command)."""
-    import importlib
-    import importlib.util
+def add_plugin_parsers(sub: Any) -> None:
+    """Commands that installed packages add through the ``hyperpalm.commands`` entry points
+    (``hyperpalm data`` and ``hyperpalm enrol`` come from the gesture package: operator side
+    only, so the robot side, which installs no gesture package, has neither command)."""
+    from importlib.metadata import entry_points
 
-    if importlib.util.find_spec("hyperpalm_gesture") is None:
-        return
-    for module in ("hyperpalm_gesture.data_fetch", "hyperpalm_gesture.enrol"):
-        importlib.import_module(module).add_parsers(sub)
+    for ep in sorted(entry_points(group="hyperpalm.commands"), key=lambda e: e.name):
+        ep.load()(sub)
 
 
 def main(argv: list[str] | None = None) -> int:
