@@ -113,10 +113,11 @@ def test_set_applies_between_ticks_and_answers_the_new_value(
     assert svc.settings.gain == 2.5
     assert wait_for(lambda: svc.seen[-1].gain == 2.5, timeout_s=2)
     assert any("gain = 2.5 (was 1.0), set by operator-test" in r.message for r in caplog.records)
-    # The loop saw either the old object or the new one, never a half-made one.
+    # The loop saw either the old object or the new one, never a half-made one (on a loaded
+    # machine its first tick may come only after the set: then it saw the new one alone).
     with svc.lock:
         gains = [s.gain for s in svc.seen]
-    assert set(gains) == {1.0, 2.5} and gains == sorted(gains)
+    assert set(gains) <= {1.0, 2.5} and gains[-1] == 2.5 and gains == sorted(gains)
 
 
 @pytest.mark.parametrize(
