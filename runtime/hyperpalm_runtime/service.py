@@ -21,6 +21,7 @@ from collections.abc import Callable
 from typing import ClassVar
 
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.params import ParamServer
 from hyperpalm_runtime.rate import LoopStats
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
@@ -206,6 +207,15 @@ def set_realtime(priority: int) -> bool:
     return True
 
 
+def _program() -> str:
+    """``hyperpalm-gesture`` for ``python -m hyperpalm_gesture``."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    name = (
+        spec.name.removesuffix(".__main__") if spec is not None else os.path.basename(sys.argv[0])
+    )
+    return name.replace("_", "-")
+
+
 def run_service(
     build: Callable[[Bus], Service],
     settings: RuntimeSettings | None = None,
@@ -214,10 +224,14 @@ def run_service(
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
     ``realtime_priority`` > 0 asks for SCHED_FIFO (loop and Zenoh threads) where permitted.
+    A configuration mistake (in either settings, or one the service's constructor finds) ends
+    the process with one line naming the setting and exit code 2.
     """
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
-    settings = settings or RuntimeSettings()
+    program = _program()
+    with exit_on_config_error(program):
+        settings = settings or RuntimeSettings()
     logging.basicConfig(
         level=settings.log_level.upper(),
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
@@ -231,7 +245,13 @@ def run_service(
     bus = ZenohBus(settings)
     if rt:
         set_realtime(0)  # drivers' own threads (e.g. the sim's renderer) stay ordinary
-    runner = ServiceRunner(build(bus), settings.health_period_s)
+    try:
+        with exit_on_config_error(program):
+            service = build(bus)
+    except SystemExit:
+        bus.close()
+        raise
+    runner = ServiceRunner(service, settings.health_period_s)
     # What start-up built (models, drivers, imports) lives as long as the process: keep the
     # cyclic collector from walking it again, so its pauses stay short inside the loop.
     gc.collect()

@@ -54,6 +54,91 @@ def zenoh_config(settings: RuntimeSettings) -> zenoh.Config:
     return conf
 
 
+LINK_WARN_AFTER_S = 2.0
+"""A session still without any router or peer this long after opening says so (and keeps on
+trying: zenoh re-dials per RECONNECT_RETRY)."""
+OPEN_RETRY_S = 1.0
+"""A client's open fails outright while no router answers; it is tried again this often."""
+
+
+def connect_endpoints(conf: zenoh.Config) -> list[str]:
+    try:
+        value = json.loads(conf.get_json("connect/endpoints"))
+    except (ValueError, TypeError):  # not set, or a per-mode table
+        return []
+    return [str(v) for v in value] if isinstance(value, list) else []
+
+
+def open_session(settings: RuntimeSettings, stop: threading.Event | None = None) -> zenoh.Session:
+    """A zenoh session from settings. A client, which zenoh will not open without a router,
+    says once that it cannot reach one and tries again every OPEN_RETRY_S until ``stop``."""
+    warned = False
+    while True:
+        conf = zenoh_config(settings)
+        try:
+            return zenoh.open(conf)
+        except zenoh.ZError as exc:
+            if "Unable to connect" not in str(exc) or (stop is not None and stop.is_set()):
+                raise
+            if not warned:
+                log.warning(
+                    "cannot reach a router at %s; retrying every %.0f s",
+                    ", ".join(connect_endpoints(conf)) or "the configured endpoints",
+                    OPEN_RETRY_S,
+                )
+                warned = True
+        if stop is not None:
+            if stop.wait(OPEN_RETRY_S):
+                raise ConnectionError("stopped before a router was reached")
+        else:
+            time.sleep(OPEN_RETRY_S)
+
+
+class LinkWatch:
+    """Logs when a session has no router or peer within LINK_WARN_AFTER_S, loses its last one,
+    or reaches one again; zenoh does the retrying."""
+
+    def __init__(self, session: zenoh.Session, endpoints: list[str], period_s: float = 0.5):
+        self.session, self.endpoints = session, endpoints
+        self.connected: bool | None = None  # None: not yet known
+        self.stop = threading.Event()
+        self._period_s = period_s
+        self._thread = threading.Thread(target=self._run, name="zenoh-link-watch", daemon=True)
+        self._thread.start()
+
+    def linked(self) -> bool:
+        info = self.session.info
+        return bool(list(info.routers_zid()) or list(info.peers_zid()))
+
+    def _run(self) -> None:
+        started = time.monotonic()
+        where = ", ".join(self.endpoints)
+        while not self.stop.wait(self._period_s):
+            try:
+                now = self.linked()
+            except Exception:  # the session closed under us
+                return
+            if now and self.connected is not True:
+                if self.connected is False:
+                    log.info("reached the router at %s", where)
+                self.connected = True
+            elif not now and self.connected:
+                log.warning("lost the link to %s; retrying", where)
+                self.connected = False
+            elif (
+                not now
+                and self.connected is None
+                and time.monotonic() - started >= LINK_WARN_AFTER_S
+            ):
+                log.warning(
+                    "cannot reach a router at %s after %.0f s; still trying "
+                    "(is it running? `hyperpalm doctor` checks)",
+                    where,
+                    LINK_WARN_AFTER_S,
+                )
+                self.connected = False
+
+
 def router_config(listen: list[str]) -> zenoh.Config:
     """A router listening on these endpoints, multicast scouting off."""
     conf = zenoh.Config()
@@ -81,8 +166,10 @@ class ZenohBus(Bus):
 
     def __init__(self, settings: RuntimeSettings, session: zenoh.Session | None = None) -> None:
         super().__init__(settings.robot, settings.max_future_ms)
-        self.session = session if session is not None else zenoh.open(zenoh_config(settings))
+        self.session = session if session is not None else open_session(settings)
         self._owned = session is None
+        endpoints = connect_endpoints(zenoh_config(settings)) if self._owned else []
+        self._watch = LinkWatch(self.session, endpoints) if endpoints else None
         self._lock = threading.Lock()
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._entities: list[Any] = []
@@ -196,6 +283,8 @@ class ZenohBus(Bus):
         if self._closed:
             return
         self._closed = True
+        if self._watch is not None:
+            self._watch.stop.set()
         for entity in self._entities + list(self._publishers.values()):
             with contextlib.suppress(Exception):  # already gone with the session
                 entity.undeclare()

@@ -13,9 +13,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from hyperpalm_runtime.config_errors import EXIT_CODE, as_config_error
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
-from hyperpalm_tools.launcher import PROFILE_NAMES, Launcher, by_name, installed, port_open, profile
+from hyperpalm_tools.launcher import (
+    PROFILE_NAMES,
+    Launcher,
+    by_name,
+    check_settings,
+    installed,
+    port_open,
+    profile,
+)
 
 DEFAULT_ROUTER = ("127.0.0.1", 7447)
 CHECK_TIMEOUT_S = 300.0
@@ -242,6 +251,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _launch(names: list[str], env: dict[str, str], router: bool) -> Launcher:
+    os.environ.update(env)  # what the children get, so the check reads what they will
+    check_settings(names)
     launcher = Launcher(env)
     if router and not port_open(*DEFAULT_ROUTER):
         launcher.start("router", [sys.executable, "-m", "hyperpalm_tools", "router"])
@@ -454,8 +465,16 @@ def add_gesture_parsers(sub: Any) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; a configuration error is one line on stderr and exit code 2."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        err = as_config_error(exc)
+        if err is None:
+            raise
+        print(f"hyperpalm {args.command}: {err}", file=sys.stderr)
+        return EXIT_CODE
 
 
 if __name__ == "__main__":

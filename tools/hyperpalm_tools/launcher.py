@@ -44,6 +44,27 @@ def installed(spec: ServiceManifest) -> bool:
     return spec.runnable()
 
 
+def check_settings(names: list[str]) -> None:
+    """Read the runtime's and each named service's settings as its process will (from this
+    environment): a mistake stops the launch with one ConfigError naming the service, instead of
+    one child exiting while the others run on."""
+    from hyperpalm_runtime.config_errors import ConfigError, as_config_error
+    from hyperpalm_runtime.settings import RuntimeSettings
+
+    RuntimeSettings()
+    for name in names:
+        spec = by_name().get(name)
+        if spec is None or not installed(spec):
+            continue
+        try:
+            spec.settings_class()()
+        except ValueError as exc:
+            err = as_config_error(exc)
+            if err is None:
+                raise
+            raise ConfigError(f"{name}: {err}") from exc
+
+
 def port_open(host: str, port: int, timeout: float = 0.2) -> bool:
     with socket.socket() as s:
         s.settimeout(timeout)

@@ -17,7 +17,6 @@ from hyperpalm_camera_drivers.base import CameraDriver, Capture
 from hyperpalm_camera_drivers.capture import FrameSource
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import Header, HealthStatus, keys
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
 from hyperpalm_schemas.camera_model import Intrinsics
@@ -131,5 +130,5 @@ class CameraService(Service):
 
 def main() -> None:
     run_service(
-        lambda bus: CameraService(bus, CameraSettings()), RuntimeSettings(), REALTIME_PRIORITY
+        lambda bus: CameraService(bus, CameraSettings()), realtime_priority=REALTIME_PRIORITY
     )

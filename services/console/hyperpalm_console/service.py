@@ -24,7 +24,8 @@ from hyperpalm_console.params_panel import ParamPanel
 from hyperpalm_console.server import ConsoleServer, pack_frame
 from hyperpalm_console.settings import ConsoleSettings
 from hyperpalm_console.video import FrameGate
-from hyperpalm_runtime import Bus, Latest, RuntimeSettings, Service, run_service
+from hyperpalm_runtime import Bus, Latest, Service, run_service
+from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_schemas import (
     ColorFrame,
     EStop,
@@ -273,10 +274,6 @@ class ConsoleService(Service):
 
 
 def main() -> None:
-    try:
-        settings = ConsoleSettings()
-    except ValidationError as exc:
-        # One line the operator can act on, not a traceback; before Zenoh is even opened.
-        errors = "; ".join(str(e["msg"]).removeprefix("Value error, ") for e in exc.errors())
-        raise SystemExit(f"hyperpalm-console: {errors}") from None
-    run_service(lambda bus: ConsoleService(bus, settings), RuntimeSettings())
+    with exit_on_config_error("hyperpalm-console"):
+        settings = ConsoleSettings()  # before Zenoh is even opened
+    run_service(lambda bus: ConsoleService(bus, settings))

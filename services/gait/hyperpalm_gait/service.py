@@ -22,7 +22,6 @@ from hyperpalm_gait.gait import GaitParams
 from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import (
     BodyCommand,
     HealthStatus,
@@ -292,4 +291,4 @@ class GaitService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: GaitService(bus, GaitSettings()), RuntimeSettings(), REALTIME_PRIORITY)
+    run_service(lambda bus: GaitService(bus, GaitSettings()), realtime_priority=REALTIME_PRIORITY)

@@ -19,7 +19,7 @@ from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import HealthStatus, keys
 from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
@@ -175,6 +175,6 @@ def main() -> None:
     thread, and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among
     them, for no gain in latency (docs/benchmark.md, goal 3)."""
     try:
-        run_service(lambda bus: GestureService(bus, GestureSettings()), RuntimeSettings())
+        run_service(lambda bus: GestureService(bus, GestureSettings()))
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -20,7 +20,7 @@ from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import State
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
     BodyCommand,
     ClockReply,
@@ -223,6 +223,4 @@ class ModesService(Service):
 
 
 def main() -> None:
-    run_service(
-        lambda bus: ModesService(bus, ModesSettings()), RuntimeSettings(), REALTIME_PRIORITY
-    )
+    run_service(lambda bus: ModesService(bus, ModesSettings()), realtime_priority=REALTIME_PRIORITY)

@@ -13,7 +13,7 @@ from hyperpalm_pose.crop import crop_to_hand
 from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.registry import create_estimator
 from hyperpalm_pose.settings import PoseSettings
-from hyperpalm_runtime import Bus, HyperpalmSettings, RuntimeSettings, Service, run_service
+from hyperpalm_runtime import Bus, HyperpalmSettings, Service, run_service
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys
 from hyperpalm_schemas.camera_model import Intrinsics
 
@@ -152,4 +152,4 @@ class PoseService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: PoseService(bus, PoseSettings()), RuntimeSettings(), REALTIME_PRIORITY)
+    run_service(lambda bus: PoseService(bus, PoseSettings()), realtime_priority=REALTIME_PRIORITY)

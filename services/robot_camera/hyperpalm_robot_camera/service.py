@@ -19,7 +19,6 @@ from hyperpalm_robot.jpeg import encode_jpeg
 from hyperpalm_robot_camera.settings import RobotCameraSettings
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import HealthStatus, keys
 from hyperpalm_schemas.camera import ColorFrame
 
@@ -91,7 +90,7 @@ class RobotCameraService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: RobotCameraService(bus, RobotCameraSettings()), RuntimeSettings())
+    run_service(lambda bus: RobotCameraService(bus, RobotCameraSettings()))
 
 
 if __name__ == "__main__":

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
-from hyperpalm_servo_bridge.calibration import load_calibration
-from hyperpalm_servo_bridge.drivers.base import ServoDriver, create
+from pydantic import ValidationError
+
+from hyperpalm_runtime.config_errors import ConfigError, did_you_mean
+from hyperpalm_servo_bridge.calibration import RobotCalibration, load_calibration
+from hyperpalm_servo_bridge.drivers.base import ServoDriver, create, names
 from hyperpalm_servo_bridge.limits import RobotLimits, sit_pose, stand_pose
 from hyperpalm_servo_bridge.safety import SafetyConfig
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings
@@ -31,15 +34,38 @@ def safety_config(s: ServoBridgeSettings, limits: RobotLimits) -> SafetyConfig:
     )
 
 
+def calibration(s: ServoBridgeSettings) -> RobotCalibration:
+    """The calibration file a hardware driver needs, read and validated; ConfigError (one line
+    naming the setting) if it is not given, missing or invalid."""
+    name = "HYPERPALM_SERVO_BRIDGE_CALIBRATION_FILE"
+    if s.calibration_file is None:
+        raise ConfigError(f"HYPERPALM_SERVO_BRIDGE_DRIVER={s.driver} needs {name}")
+    if not s.calibration_file.is_file():
+        raise ConfigError(f"{name}={s.calibration_file}: no such file")
+    try:
+        return load_calibration(s.calibration_file)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        msg = str(first["msg"]).removeprefix("Value error, ")
+        detail = f"{where}: {msg}" if where else msg
+        raise ConfigError(f"{name}={s.calibration_file}: {detail}") from None
+    except ValueError as exc:  # not TOML / JSON
+        raise ConfigError(f"{name}={s.calibration_file}: unreadable ({exc})") from None
+
+
 def build_driver(s: ServoBridgeSettings) -> ServoDriver:
     """The driver named in settings; hardware drivers need a calibration file."""
+    if s.driver not in names():
+        raise ConfigError(
+            f"HYPERPALM_SERVO_BRIDGE_DRIVER={s.driver}: no such driver"
+            f"{did_you_mean(s.driver, names())} (known: {', '.join(names())})"
+        )
     if s.driver == "dry-run":
         return create("dry-run", initial_rad=sit_pose(s.sit_hip_height_m))
     if s.driver not in _HARDWARE:
         return create(s.driver)
-    if s.calibration_file is None:
-        raise ValueError(f"driver {s.driver!r} needs HYPERPALM_SERVO_BRIDGE_CALIBRATION_FILE")
-    cal = load_calibration(s.calibration_file)
+    cal = calibration(s)
     timeout = s.bus_timeout_ms / 1e3
     if s.driver == "pca9685":
         return create(

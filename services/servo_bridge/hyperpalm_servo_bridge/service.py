@@ -10,7 +10,7 @@ import numpy as np
 
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
-from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
+from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
     BodyState,
     ClockReply,
@@ -317,6 +317,5 @@ class ServoBridgeService(Service):
 def main() -> None:
     run_service(
         lambda bus: ServoBridgeService(bus, ServoBridgeSettings()),
-        RuntimeSettings(),
-        REALTIME_PRIORITY,
+        realtime_priority=REALTIME_PRIORITY,
     )

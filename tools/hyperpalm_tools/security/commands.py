@@ -65,7 +65,11 @@ def write_link_configs(
 
 
 def cmd_certs(args: argparse.Namespace) -> int:
+    from hyperpalm_runtime.settings import RuntimeSettings
+
     directory = Path(args.dir)
+    if args.robot is None:  # read here, not when the parser is built: `--help` always works
+        args.robot = RuntimeSettings().robot
     try:
         keys.check_chunk(args.robot)  # the robot id is a key chunk as well as a common name
     except ValueError as exc:
@@ -101,14 +105,12 @@ def cmd_link_config(args: argparse.Namespace) -> int:
 
 def add_parsers(sub: Any) -> None:
     """Register ``certs`` and ``link-config`` on the ``hyperpalm`` sub-parsers."""
-    from hyperpalm_runtime.settings import RuntimeSettings
-
     p = sub.add_parser("certs", help="make a link CA, identities and mutual-TLS zenoh configs")
     p.add_argument("dir")
     p.add_argument(
         "--robot",
-        default=RuntimeSettings().robot,
-        help="robot id, also the robot certificate's common name",
+        default=None,
+        help="robot id, also the robot certificate's common name (default: HYPERPALM_ROBOT)",
     )
     p.add_argument("--operator", default="operator", help="operator identity (common name)")
     p.add_argument("--observer", default="observer", help="a third, watch-only identity")
