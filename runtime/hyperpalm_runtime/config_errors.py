@@ -55,13 +55,17 @@ def check_environment(cls: type[HyperpalmSettings], environ: Mapping[str, str]) 
     prefixes = checked_prefixes(cls)
     if not prefixes:
         return
-    valid = sorted(env_name(cls, f) for f in cls.model_fields)
+    valid = {env_name(cls, f): f for f in cls.model_fields}
+    env_prefix = str(cls.model_config.get("env_prefix", "")).upper()
     for var in sorted(environ):
         upper = var.upper()
         if upper.startswith(prefixes) and upper not in valid:
-            raise ConfigError(
-                f"{var}: no such {cls.toml_section} setting{did_you_mean(upper, valid)}"
+            # compare the names after the prefix: the shared prefix would make any name close
+            close = difflib.get_close_matches(
+                upper.removeprefix(env_prefix).lower(), list(valid.values()), n=1, cutoff=0.6
             )
+            hint = f"; did you mean {env_name(cls, close[0])}?" if close else ""
+            raise ConfigError(f"{var}: no such {cls.toml_section} setting{hint}")
 
 
 def config_file(environ: Mapping[str, str] = os.environ) -> Path | None:

@@ -8,7 +8,7 @@ from pydantic import Field, field_validator, model_validator
 from pydantic_settings import SettingsConfigDict
 
 from hyperpalm_console.access import canonical_host, is_loopback
-from hyperpalm_runtime.settings import HyperpalmSettings
+from hyperpalm_runtime.settings import HyperpalmSettings, TextList
 
 
 class ConsoleSettings(HyperpalmSettings):
@@ -25,10 +25,10 @@ class ConsoleSettings(HyperpalmSettings):
         description="let host be a non-loopback address (0.0.0.0, a LAN IP): whoever reaches "
         "the page can use its buttons",
     )
-    allowed_hosts: list[str] = Field(
+    allowed_hosts: TextList = Field(
         default_factory=list,
         description="names or addresses (no port) the page may be opened by, besides 127.0.0.1, "
-        "localhost and [::1]",
+        "localhost and [::1] (JSON list or a,b)",
     )
     port: int = Field(default=8080, ge=0, le=65535, description="0 picks a free port")
     state_hz: float = Field(default=15.0, gt=0.0, le=30.0, description="state pushes per second")
