@@ -446,6 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
     from hyperpalm_tools.param_cli import add_parser as add_param_parser
 
     add_param_parser(sub)
+    from hyperpalm_tools.doctor.command import add_parser as add_doctor_parser
+
+    add_doctor_parser(sub)
 
     add_bench_parser(sub)
     add_gesture_parsers(sub)

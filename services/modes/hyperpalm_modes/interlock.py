@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
+from hyperpalm_runtime.clock import ClockSample
 from hyperpalm_schemas import SafetyState
 
 
@@ -28,14 +29,6 @@ class Limits:
     robot_timeout_s: float = 2.0
     """A safety state older than this (by receipt) says nothing: the robot counts as unready."""
     grace_s: float = 0.3
-
-
-@dataclass(frozen=True)
-class ClockSample:
-    """One clock query: the robot's stamp minus the midpoint of our send and receive."""
-
-    offset_ms: float
-    rtt_ms: float
 
 
 class Interlock:

@@ -13,23 +13,21 @@ import time
 from typing import ClassVar
 
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
-from hyperpalm_modes.interlock import ClockSample
 from hyperpalm_modes.mapping import Mapper
 from hyperpalm_modes.pairing import Pairer
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import State
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.clock import ClockSample, probe_clock
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
     BodyCommand,
-    ClockReply,
     HealthStatus,
     InputSource,
     ModePhase,
     ModeState,
     keys,
-    now_ns,
 )
 
 log = logging.getLogger("hyperpalm.modes")
@@ -96,12 +94,9 @@ class ModesService(Service):
     # --- the clock offset to the robot (a thread: a query blocks) ------------------------
     def probe_clock_once(self, timeout_s: float = 0.5) -> ClockSample | None:
         """Ask the robot for its clock; the offset is its stamp minus our midpoint."""
-        t0 = now_ns()
-        reply = self.bus.query(keys.clock_query_key(self.bus.robot), ClockReply, timeout_s)
-        t1 = now_ns()
-        if reply is None:
+        sample = probe_clock(self.bus, timeout_s)
+        if sample is None:
             return None
-        sample = ClockSample((reply.header.stamp_ns - (t0 + t1) / 2) / 1e6, (t1 - t0) / 1e6)
         with self._clock_lock:
             self._clock = sample
         return sample
