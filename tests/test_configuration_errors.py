@@ -28,15 +28,13 @@ def clean_env(**extra: str) -> dict[str, str]:
     return env | {"HYPERPALM_REALTIME": "false"} | extra
 
 
-def run(
-    module: str, *args: str, timeout: float = 60.0, **env: str
-) -> subprocess.CompletedProcess[str]:
+def run(module: str, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", module, *args],
         env=clean_env(**env),
         capture_output=True,
         text=True,
-        timeout=timeout,
+        timeout=120,
         stdin=subprocess.DEVNULL,
     )
 

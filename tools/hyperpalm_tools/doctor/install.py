@@ -103,13 +103,13 @@ def check_hand_model() -> Finding:
 def check_configuration(environ: dict[str, str] | None = None) -> list[Finding]:
     """The runtime's and every installed service's settings, read as each will read them; a
     config-file table that names no service here is a warn (it may be for the other machine)."""
-    from hyperpalm_runtime.settings import RuntimeSettings
+    from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 
     env = dict(os.environ if environ is None else environ)
     found: list[Finding] = []
     tables = ["runtime"]
     try:
-        classes = [("runtime", RuntimeSettings)]
+        classes: list[tuple[str, type[HyperpalmSettings]]] = [("runtime", RuntimeSettings)]
         for m in manifest.installed():
             cls = m.settings_class()
             classes.append((m.name, cls))

@@ -19,9 +19,10 @@ def check_realtime(priority: int = 10) -> Finding:
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (AttributeError, OSError) as exc:
+        why = getattr(exc, "strerror", None) or exc
         return warn(
             "realtime",
-            f"SCHED_FIFO {priority} refused ({exc.strerror or exc}; RLIMIT_RTPRIO {soft}/{hard}): "
+            f"SCHED_FIFO {priority} refused ({why}; RLIMIT_RTPRIO {soft}/{hard}): "
             "loops run at ordinary priority; allow it with `ulimit -r 90` / limits.conf "
             "rtprio, or cap_add SYS_NICE and ulimits rtprio in compose",
         )
