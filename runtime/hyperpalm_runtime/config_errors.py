@@ -28,6 +28,10 @@ EXIT_CODE = 2
 """What a process exits with on a configuration error (as argparse does on a usage error)."""
 
 
+SETTINGS_CLASSES: dict[str, type[HyperpalmSettings]] = {}
+"""Every settings class by name (a ValidationError's title), filled as each is defined."""
+
+
 class ConfigError(ValueError):
     """A user's configuration mistake; ``str()`` is one line that names the setting."""
 
@@ -129,18 +133,6 @@ def describe(
     return "; ".join(parts)
 
 
-def _settings_class(title: str) -> type[HyperpalmSettings] | None:
-    from hyperpalm_runtime.settings import HyperpalmSettings
-
-    stack: list[type[HyperpalmSettings]] = [HyperpalmSettings]
-    while stack:
-        cls = stack.pop()
-        if cls.__name__ == title:
-            return cls
-        stack.extend(cls.__subclasses__())
-    return None
-
-
 def as_config_error(exc: BaseException) -> ConfigError | None:
     """``exc`` as one line if it is a configuration mistake: a ConfigError, a settings class's
     ValidationError (a bad value), or a value the environment source could not parse; else
@@ -148,7 +140,7 @@ def as_config_error(exc: BaseException) -> ConfigError | None:
     if isinstance(exc, ConfigError):
         return exc
     if isinstance(exc, ValidationError):
-        cls = _settings_class(exc.title)
+        cls = SETTINGS_CLASSES.get(exc.title)
         return ConfigError(describe(cls, exc)) if cls is not None else None
     if isinstance(exc, SettingsError):  # e.g. 'error parsing value for field "x" from source'
         text = str(exc)

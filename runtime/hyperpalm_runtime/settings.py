@@ -23,7 +23,12 @@ from pydantic_settings import (
     SettingsConfigDict,
 )
 
-from hyperpalm_runtime.config_errors import check_environment, config_file, read_section
+from hyperpalm_runtime.config_errors import (
+    SETTINGS_CLASSES,
+    check_environment,
+    config_file,
+    read_section,
+)
 from hyperpalm_schemas.keys import check_chunk
 
 
@@ -54,6 +59,11 @@ class HyperpalmSettings(BaseSettings):
     owned_env_prefixes: ClassVar[tuple[str, ...] | None] = None
     """Environment prefixes whose every variable must be a setting here; None: the class's own
     ``env_prefix`` (a service's), never the shared ``HYPERPALM_``."""
+
+    @classmethod
+    def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
+        super().__pydantic_init_subclass__(**kwargs)
+        SETTINGS_CLASSES[cls.__name__] = cls
 
     @classmethod
     def settings_customise_sources(
