@@ -144,19 +144,25 @@ ALLOWED: dict[str, set[str]] = {
     "hyperpalm_tools": {"hyperpalm_schemas", "hyperpalm_runtime", "hyperpalm_robot"},
 }
 """The layers: what each package may import. A service may import the libraries only: never
-another service, nor the tools (which the robot image does not install). The tools reach the
-services only through their entry points (``hyperpalm.services`` manifests and
-``hyperpalm.commands``), never by import."""
+another service, nor the tools (which the robot image does not install). The tools run the
+services through their entry points (``hyperpalm.services`` manifests and
+``hyperpalm.commands``) and import one only inside a function (the doctor's checks)."""
 
 
-def first_party_imports(package: Path) -> set[str]:
-    """Top-level ``hyperpalm_*`` packages that ``package`` imports at run time (not its tests)."""
+def first_party_imports(package: Path, module_level_only: bool = False) -> set[str]:
+    """Top-level ``hyperpalm_*`` packages that ``package`` imports at run time (not its tests);
+    with ``module_level_only``, only the imports that run when a module is imported."""
     found: set[str] = set()
     for path in package.rglob("*.py"):
         if "tests" in path.parts:
             continue
         name = module_name(path, package)
         tree = ast.parse(path.read_text(), str(path))
+        if module_level_only:
+            tree = ast.Module(
+                body=[n for n in tree.body if not isinstance(n, ast.FunctionDef | ast.ClassDef)],
+                type_ignores=[],
+            )
         for module, _names in _imports(tree, name, path.name == "__init__.py"):
             top = module.split(".")[0]
             if top.startswith("hyperpalm_") and top != package.name:
@@ -167,4 +173,7 @@ def first_party_imports(package: Path) -> set[str]:
 @pytest.mark.parametrize("package", packages(), ids=lambda p: p.name)
 def test_each_package_imports_only_the_layers_below_it(package: Path) -> None:
     allowed = ALLOWED.get(package.name, LIBRARIES)
-    assert first_party_imports(package) <= allowed, first_party_imports(package) - allowed
+    # The tools may look into a service that is installed (``hyperpalm doctor`` reads its
+    # settings), but only from inside a function: every tool module imports without it.
+    imports = first_party_imports(package, module_level_only=package.name == "hyperpalm_tools")
+    assert imports <= allowed, imports - allowed
