@@ -23,7 +23,8 @@ Why these numbers (the paper gives only 12 DoF, 5 kg and an envelope of 300 × 1
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cached_property
 
 from hyperpalm_schemas.robot import JOINT_NAMES, JOINTS_PER_LEG, LEGS
 
@@ -113,6 +114,15 @@ class RobotDescription:
     camera: Camera = field(default_factory=Camera)
     pose_limits: PoseLimits = field(default_factory=PoseLimits)
     foot_friction: float = 1.0
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    @cached_property
+    def _hash(self) -> int:
+        """The fields' hash, once: the kinematics cache per robot, and hashing every field on
+        each lookup cost more than the leg IK itself."""
+        return hash(tuple(getattr(self, f.name) for f in fields(self) if f.hash is not False))
 
     @property
     def total_mass_kg(self) -> float:

@@ -12,6 +12,8 @@ FK:  p = Rx(q0) · [(0, s·d, 0) + Ry(q1) · ((0, 0, -L1) + Ry(q2) · (0, 0, -L2
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
@@ -22,7 +24,7 @@ from hyperpalm_robot.description import (
     RobotDescription,
     side_sign,
 )
-from hyperpalm_schemas.rotations import axis_rotation, rpy_to_matrix
+from hyperpalm_schemas.rotations import axis_rotation
 
 _REACH_MARGIN = 0.998
 """Keep the knee off full extension: the IK is singular there."""
@@ -53,45 +55,135 @@ def legs_ik(
     feet: np.ndarray, sides: np.ndarray, robot: RobotDescription = ROBOT
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_ik`` for N legs at once: feet (N, 3) in their leg frames, sides (N,) of ±1."""
-    p = np.array(feet, dtype=float)
-    side = np.asarray(sides, dtype=float)
-    d = robot.abduction_offset_m
-    l1, l2 = robot.upper_length_m, robot.lower_length_m
-    reachable = np.all(np.isfinite(p), axis=1)
-    p[~reachable] = np.stack(
-        [np.zeros_like(side), side * d, np.full_like(side, -robot.stand_height_m)], axis=1
-    )[~reachable]
-    px, py, pz = p[:, 0], p[:, 1], p[:, 2]
+    c = _constants(robot)
+    q: list[float] = []
+    ok: list[bool] = []
+    for (px, py, pz), side in zip(
+        np.asarray(feet, dtype=float).tolist(), np.asarray(sides, dtype=float).tolist(), strict=True
+    ):
+        reached = _leg_ik(px, py, pz, side, c, q)
+        ok.append(reached)
+    return np.array(q).reshape(-1, 3), np.array(ok, dtype=bool)
+
+
+@dataclass(frozen=True)
+class _Constants:
+    """What the IK reads of a robot, as plain floats: the IK runs on Python scalars, which for
+    four legs cost a tenth of numpy's per-call overhead."""
+
+    d: float
+    l1: float
+    l2: float
+    stand_height: float
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    hips: tuple[tuple[float, float, float], ...]
+    sides: tuple[float, ...]
+
+
+@cache
+def _constants(robot: RobotDescription) -> _Constants:
+    joints = ("hip", "upper", "lower")
+    lo = tuple(robot.limits[j].lower_rad for j in joints)
+    hi = tuple(robot.limits[j].upper_rad for j in joints)
+    return _Constants(
+        d=robot.abduction_offset_m,
+        l1=robot.upper_length_m,
+        l2=robot.lower_length_m,
+        stand_height=robot.stand_height_m,
+        lo=(float(lo[0]), float(lo[1]), float(lo[2])),
+        hi=(float(hi[0]), float(hi[1]), float(hi[2])),
+        hips=tuple(tuple(float(v) for v in robot.hip_position(leg)) for leg in LEGS),  # type: ignore[misc]
+        sides=tuple(side_sign(leg) for leg in LEGS),
+    )
+
+
+_MIN_H = 0.02
+"""The foot stays this far (m) off the abduction axis, in the leg plane."""
+
+
+def _leg_ik(px: float, py: float, pz: float, side: float, c: _Constants, out: list[float]) -> bool:
+    """One leg's joint angles, appended to ``out``; whether the target was reachable."""
+    d, l1, l2 = c.d, c.l1, c.l2
+    reachable = math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)
+    if not reachable:
+        px, py, pz = 0.0, side * d, -c.stand_height
 
     # Abduction: the leg plane lies at distance d from the x axis.
-    min_h = 0.02
+    floor = d * d + _MIN_H * _MIN_H
     r2 = py * py + pz * pz
-    too_close = r2 < d * d + min_h * min_h
-    reachable &= ~too_close
-    r2 = np.maximum(r2, d * d + min_h * min_h)
-    h = np.sqrt(r2 - d * d)
-    q0 = np.arctan2(pz, py) - np.arctan2(-h, side * d)
-    q0 = (q0 + np.pi) % (2 * np.pi) - np.pi
+    if r2 < floor:
+        reachable, r2 = False, floor
+    h = math.sqrt(r2 - d * d)
+    q0 = math.atan2(pz, py) - math.atan2(-h, side * d)
+    q0 = (q0 + math.pi) % (2 * math.pi) - math.pi
 
     # Sagittal plane: two links, reach clamped to [|l1 - l2| + 3 cm, (l1 + l2) * margin].
-    dist = np.hypot(px, h)
+    dist = math.hypot(px, h)
     max_reach = (l1 + l2) * _REACH_MARGIN
     min_reach = abs(l1 - l2) + 0.03
-    out = (dist > max_reach) | (dist < min_reach)
-    reachable &= ~out
-    clamped = np.clip(dist, min_reach, max_reach)
-    scale = clamped / np.maximum(dist, 1e-9)
-    px, h = px * scale, np.where(dist < 1e-9, clamped, h * scale)
-    dist = clamped
-    cos_knee = np.clip((dist * dist - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0, 1.0)
-    q2 = -np.arccos(cos_knee)
-    q1 = np.arctan2(-px, h) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+    if dist > max_reach or dist < min_reach:
+        reachable = False
+        clamped = min(max(dist, min_reach), max_reach)
+        scale = clamped / max(dist, 1e-9)
+        px, h = px * scale, (clamped if dist < 1e-9 else h * scale)
+        dist = clamped
+    cos_knee = min(max((dist * dist - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0), 1.0)
+    q2 = -math.acos(cos_knee)
+    q1 = math.atan2(-px, h) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
 
-    q = np.stack([q0, q1, q2], axis=1)
-    lo = np.array([robot.limits[j].lower_rad for j in ("hip", "upper", "lower")])
-    hi = np.array([robot.limits[j].upper_rad for j in ("hip", "upper", "lower")])
-    reachable &= np.all((q >= lo - 1e-9) & (q <= hi + 1e-9), axis=1)
-    return np.clip(q, lo, hi), reachable
+    for j, v in enumerate((q0, q1, q2)):
+        lo, hi = c.lo[j], c.hi[j]
+        if not (lo - 1e-9 <= v <= hi + 1e-9):
+            reachable = False
+        out.append(min(max(v, lo), hi))
+    return reachable
+
+
+def _rotation(rpy: np.ndarray) -> tuple[float, ...]:
+    """``rpy_to_matrix`` row by row, as nine floats."""
+    roll, pitch, yaw = (float(a) for a in rpy)
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return (
+        cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+        sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+        -sp, cp * sr, cp * cr,
+    )  # fmt: skip
+
+
+def _in_leg_frames(
+    feet: list[list[float]], t: tuple[float, float, float], r: tuple[float, ...], c: _Constants
+) -> list[tuple[float, float, float]]:
+    """Feet from the stance frame into each leg's frame: R^T (p - t) - hip."""
+    tx, ty, tz = t
+    out = []
+    for (fx, fy, fz), (hx, hy, hz) in zip(feet, c.hips, strict=True):
+        x, y, z = fx - tx, fy - ty, fz - tz
+        out.append(
+            (
+                x * r[0] + y * r[3] + z * r[6] - hx,
+                x * r[1] + y * r[4] + z * r[7] - hy,
+                x * r[2] + y * r[5] + z * r[8] - hz,
+            )
+        )
+    return out
+
+
+def _body_ik(
+    feet: list[list[float]], t: tuple[float, float, float], r: tuple[float, ...], c: _Constants
+) -> tuple[list[float], bool]:
+    q: list[float] = []
+    ok = True
+    for (px, py, pz), side in zip(_in_leg_frames(feet, t, r, c), c.sides, strict=True):
+        ok = _leg_ik(px, py, pz, side, c, q) and ok
+    return q, ok
+
+
+def _vec3(v: np.ndarray) -> tuple[float, float, float]:
+    x, y, z = (float(a) for a in np.asarray(v, dtype=float).reshape(3))
+    return x, y, z
 
 
 def nominal_feet(robot: RobotDescription = ROBOT) -> np.ndarray:
@@ -115,12 +207,9 @@ def body_ik(
     the body sits at ``translation`` with orientation ``rpy`` in it. Returns the angles and
     whether every leg reached its target.
     """
-    rot = rpy_to_matrix(*(float(a) for a in rpy))
-    t = np.asarray(translation, dtype=float)
-    hips, sides = _leg_frames(robot)
-    feet_body = (np.asarray(feet_stance, dtype=float) - t) @ rot  # rows: R^T (p - t)
-    q, ok = legs_ik(feet_body - hips, sides, robot)
-    return q.reshape(12), bool(np.all(ok))
+    feet = np.asarray(feet_stance, dtype=float).tolist()
+    q, ok = _body_ik(feet, _vec3(translation), _rotation(rpy), _constants(robot))
+    return np.array(q), ok
 
 
 def leg_lengths(
@@ -133,11 +222,29 @@ def leg_lengths(
 
     The knee angle follows from it alone, and its speed blows up as it nears full reach.
     """
-    rot = rpy_to_matrix(*(float(a) for a in rpy))
-    hips, _ = _leg_frames(robot)
-    f = (np.asarray(feet_stance, dtype=float) - np.asarray(translation, dtype=float)) @ rot - hips
-    planar_sq = f[:, 1] ** 2 + f[:, 2] ** 2 - robot.abduction_offset_m**2
-    return np.sqrt(f[:, 0] ** 2 + np.maximum(planar_sq, 0.0))
+    feet = np.asarray(feet_stance, dtype=float).tolist()
+    c = _constants(robot)
+    return np.array(_spans(feet, _vec3(translation), _rotation(rpy), c))
+
+
+def _spans(
+    feet: list[list[float]], t: tuple[float, float, float], r: tuple[float, ...], c: _Constants
+) -> list[float]:
+    d2 = c.d * c.d
+    return [
+        math.sqrt(x * x + max(y * y + z * z - d2, 0.0)) for x, y, z in _in_leg_frames(feet, t, r, c)
+    ]
+
+
+def max_leg_length(
+    feet_stance: np.ndarray,
+    translation: np.ndarray,
+    rpy: np.ndarray,
+    robot: RobotDescription = ROBOT,
+) -> float:
+    """``max(leg_lengths(...))``, without building an array."""
+    feet = np.asarray(feet_stance, dtype=float).tolist()
+    return max(_spans(feet, _vec3(translation), _rotation(rpy), _constants(robot)))
 
 
 @cache
@@ -181,15 +288,18 @@ def body_ik_rolling(
     iteration (the shift is a few mm, so two passes leave well under 0.1 mm).
     """
     r = robot.foot_radius_m
-    q_nom = _standing_angles(robot)
-    rpy = np.asarray(rpy, dtype=float)
-    targets = np.array(feet_stance, dtype=float)
-    q, ok = body_ik(targets, translation, rpy, robot)
+    c = _constants(robot)
+    q_nom = _standing_angles(robot).tolist()
+    roll, pitch, _ = (float(a) for a in np.asarray(rpy, dtype=float).reshape(3))
+    rot, t = _rotation(rpy), _vec3(translation)
+    feet = np.asarray(feet_stance, dtype=float).tolist()
+    q, ok = _body_ik(feet, t, rot, c)
     for _ in range(iterations):
-        shank_pitch = rpy[1] + (q[1::3] + q[2::3]) - (q_nom[1::3] + q_nom[2::3])
-        shank_roll = rpy[0] + q[0::3] - q_nom[0::3]
-        shifted = np.array(feet_stance, dtype=float)
-        shifted[:, 0] += r * shank_pitch
-        shifted[:, 1] -= r * shank_roll
-        q, ok = body_ik(shifted, translation, rpy, robot)
-    return q, ok
+        shifted = []
+        for i, (x, y, z) in enumerate(feet):
+            k = 3 * i
+            shank_pitch = pitch + (q[k + 1] + q[k + 2]) - (q_nom[k + 1] + q_nom[k + 2])
+            shank_roll = roll + q[k] - q_nom[k]
+            shifted.append([x + r * shank_pitch, y - r * shank_roll, z])
+        q, ok = _body_ik(shifted, t, rot, c)
+    return np.array(q), ok
