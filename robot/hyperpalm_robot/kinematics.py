@@ -13,6 +13,7 @@ FK:  p = Rx(q0) · [(0, s·d, 0) + Ry(q1) · ((0, 0, -L1) + Ry(q2) · (0, 0, -L2
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 
@@ -234,6 +235,31 @@ def _spans(
     return [
         math.sqrt(x * x + max(y * y + z * z - d2, 0.0)) for x, y, z in _in_leg_frames(feet, t, r, c)
     ]
+
+
+def max_span_at_height(
+    feet_stance: np.ndarray,
+    translation: np.ndarray,
+    rpy: np.ndarray,
+    robot: RobotDescription = ROBOT,
+) -> Callable[[float], float]:
+    """``max(leg_lengths(...))`` as a function of the body's height alone (x, y and the
+    orientation held), for searches over the height: each call costs a few µs."""
+    feet = np.asarray(feet_stance, dtype=float).tolist()
+    tx, ty, _ = _vec3(translation)
+    r = _rotation(rpy)
+    c = _constants(robot)
+    base = _in_leg_frames(feet, (tx, ty, 0.0), r, c)
+    d2 = c.d * c.d
+    rx, ry, rz = r[6], r[7], r[8]  # the leg-frame shift per metre of height: R^T e_z
+
+    def span(z: float) -> float:
+        return max(
+            math.sqrt((x - z * rx) ** 2 + max((y - z * ry) ** 2 + (w - z * rz) ** 2 - d2, 0.0))
+            for x, y, w in base
+        )
+
+    return span
 
 
 def max_leg_length(

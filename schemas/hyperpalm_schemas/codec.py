@@ -35,13 +35,22 @@ class DecodeError(ValueError):
     """The payload is not a valid message of the expected type."""
 
 
+_LEAVES = frozenset({int, float, str, bool, bytes, type(None)})
+"""Types that pass through ``_strip`` and ``_restore`` as they are (exact types: an enum or a
+numpy scalar still takes the general path)."""
+
+
 def _strip(value: Any, arrays: list[np.ndarray]) -> Any:
     if isinstance(value, np.ndarray):
         arrays.append(np.ascontiguousarray(value))
         return {"__nd__": len(arrays) - 1}
     if isinstance(value, dict):
-        return {k: _strip(v, arrays) for k, v in value.items()}
+        return {k: v if type(v) in _LEAVES else _strip(v, arrays) for k, v in value.items()}
     if isinstance(value, list | tuple):
+        # A vector of numbers, the common case, goes out as it is: msgpack packs a tuple as
+        # it packs a list.
+        if all(type(v) in _LEAVES for v in value):
+            return value
         return [_strip(v, arrays) for v in value]
     return value
 
@@ -49,11 +58,18 @@ def _strip(value: Any, arrays: list[np.ndarray]) -> Any:
 def _restore(value: Any, arrays: list[np.ndarray], depth: int = 0) -> Any:
     if depth > MAX_DEPTH:
         raise DecodeError(f"nested deeper than {MAX_DEPTH}")
+    # Leaves one level down are returned as they are while that level is still allowed.
+    shallow = depth < MAX_DEPTH
     if isinstance(value, dict):
         if "__nd__" in value and len(value) == 1:
             return arrays[value["__nd__"]]
-        return {k: _restore(v, arrays, depth + 1) for k, v in value.items()}
+        return {
+            k: v if shallow and type(v) in _LEAVES else _restore(v, arrays, depth + 1)
+            for k, v in value.items()
+        }
     if isinstance(value, list):
+        if shallow and all(type(v) in _LEAVES for v in value):
+            return value
         return [_restore(v, arrays, depth + 1) for v in value]
     return value
 

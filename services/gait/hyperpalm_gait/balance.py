@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperpalm_gait.small_arrays import clip, clip_scalar, nan_to_zero, peak
 from hyperpalm_schemas.rotations import planar_rotation
 
 
@@ -110,19 +111,19 @@ class Balance:
         sitting, e-stopped or held in the air cannot be levelled, so only a correction stuck
         while the legs follow counts towards switching the feedback off."""
         g = self.gains
-        tilt = np.nan_to_num(measured.tilt_rad, nan=0.0)
+        tilt = nan_to_zero(measured.tilt_rad)
         error = np.asarray(desired_tilt, dtype=float) - tilt
         raw = g.tilt_kp * error
-        self.tilt_correction = np.clip(raw, -g.tilt_limit_rad, g.tilt_limit_rad)
-        stuck = legs_follow and np.max(np.abs(raw)) >= g.tilt_limit_rad
+        self.tilt_correction = clip(raw, -g.tilt_limit_rad, g.tilt_limit_rad)
+        stuck = legs_follow and peak(raw) >= g.tilt_limit_rad
         self._saturated = self._saturated + 1 if stuck else 0
         if self._saturated >= g.trip_after:
             self.tripped = True
-        off = float(np.max(np.abs(error)))
+        off = peak(error)
         span = max(g.stop_at_rad - g.slow_from_rad, 1e-9)
-        self.speed_scale = float(np.clip(1.0 - (off - g.slow_from_rad) / span, 0.0, 1.0))
+        self.speed_scale = clip_scalar(1.0 - (off - g.slow_from_rad) / span, 0.0, 1.0)
         if measured.velocity_mps is None:
             self.placement = np.zeros(2)
             return
-        slip = np.nan_to_num(measured.velocity_mps, nan=0.0) - np.asarray(walked, dtype=float)
-        self.placement = np.clip(g.placement_k_s * slip, -g.placement_limit_m, g.placement_limit_m)
+        slip = nan_to_zero(measured.velocity_mps) - np.asarray(walked, dtype=float)
+        self.placement = clip(g.placement_k_s * slip, -g.placement_limit_m, g.placement_limit_m)

@@ -8,8 +8,14 @@ import numpy as np
 
 from hyperpalm_gait.balance import Balance, Measured
 from hyperpalm_gait.gait import GaitParams, TrotGait
+from hyperpalm_gait.small_arrays import clip, clip_scalar, finite_or_zero, nan_to_zero, peak
 from hyperpalm_robot.description import ROBOT, RobotDescription
-from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths, standing_angles
+from hyperpalm_robot.kinematics import (
+    body_ik_rolling,
+    leg_lengths,
+    max_span_at_height,
+    standing_angles,
+)
 
 WALK_REACH_M = 0.205
 """While walking, the body is lowered until no leg spans more than this (m), clear of the
@@ -21,7 +27,7 @@ def clamp_pose(pose: np.ndarray, robot: RobotDescription = ROBOT) -> np.ndarray:
     lim = robot.pose_limits
     low = np.array([-lim.x_m, -lim.y_m, lim.z_low_m, -lim.roll_rad, -lim.pitch_rad, -lim.yaw_rad])
     high = np.array([lim.x_m, lim.y_m, lim.z_high_m, lim.roll_rad, lim.pitch_rad, lim.yaw_rad])
-    return np.clip(np.nan_to_num(pose, nan=0.0, posinf=0.0, neginf=0.0), low, high)
+    return clip(finite_or_zero(pose), low, high)
 
 
 class GaitController:
@@ -101,17 +107,17 @@ class GaitController:
 
         ``measured`` is the body's current tilt and velocity if known; without it (or without
         a Balance) the legs run open loop."""
-        dt = float(np.clip(dt, 0.0, 0.1))
+        dt = clip_scalar(float(dt), 0.0, 0.1)
         target = clamp_pose(np.asarray(pose, dtype=float), self.robot)
-        velocity = np.nan_to_num(np.asarray(velocity, dtype=float), nan=0.0)
+        velocity = nan_to_zero(np.asarray(velocity, dtype=float))
         if self._stand_from is not None:  # standing up: nothing moves but the blend
             target, velocity = np.zeros(6), np.zeros(3)
-        if self.gait.walking or np.max(np.abs(velocity)) > self.gait.params.start_threshold:
+        if self.gait.walking or peak(velocity) > self.gait.params.start_threshold:
             # On two diagonal feet a steep tilt carries the body's weight off the support line.
-            target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
+            target[3:5] = clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
             target = self._within_walk_reach(target)
-        self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
-        moving = bool(np.max(np.abs(velocity)) > self.gait.params.start_threshold)
+        self.pose += clip(target - self.pose, -self._rate * dt, self._rate * dt)
+        moving = peak(velocity) > self.gait.params.start_threshold
         rpy = self._balanced(measured, moving, legs_follow)
         scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
         feet = self.gait.step(dt, velocity * scale)
@@ -128,9 +134,9 @@ class GaitController:
             # Backstop for what the design does not cover (pose slews stacked on a fast step):
             # the servo-speed margin holds on every tick, so the bridge's rate limit never acts.
             step = self.max_joint_speed_rps * dt
-            if np.max(np.abs(q - self._q)) > step:
+            if peak(q - self._q) > step:
                 self.speed_limited += 1
-                q = self._q + np.clip(q - self._q, -step, step)
+                q = self._q + clip(q - self._q, -step, step)
         self._q = q
         return q
 
@@ -168,17 +174,17 @@ class GaitController:
         Near full reach the knee must turn fast for a small lift (a swing from a tilted, raised
         body asked for 20 rad/s), and the leg has no travel left to absorb a step.
         """
-        feet = self.gait.nominal
-        if np.max(leg_lengths(feet, pose[:3], pose[3:], self.robot)) <= self.walk_reach_m:
+        span = max_span_at_height(self.gait.nominal, pose[:3], pose[3:], self.robot)
+        if span(float(pose[2])) <= self.walk_reach_m:
             return pose
         low, high = self.robot.pose_limits.z_low_m, float(pose[2])
-        out = pose.copy()
         for _ in range(12):  # bisection to ~0.03 mm
-            out[2] = 0.5 * (low + high)
-            if np.max(leg_lengths(feet, out[:3], out[3:], self.robot)) <= self.walk_reach_m:
-                low = out[2]
+            mid = 0.5 * (low + high)
+            if span(mid) <= self.walk_reach_m:
+                low = mid
             else:
-                high = out[2]
+                high = mid
+        out = pose.copy()
         out[2] = low
         self.lowered += 1
         return out

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperpalm_gait.small_arrays import clip, finite_or_zero, peak
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.kinematics import nominal_feet
 
@@ -66,7 +67,7 @@ def hermite(s: float, p0: np.ndarray, p1: np.ndarray, v: np.ndarray, duration: f
 
 
 def _approach(value: np.ndarray, target: np.ndarray, max_step: np.ndarray) -> np.ndarray:
-    return value + np.clip(target - value, -max_step, max_step)
+    return value + clip(target - value, -max_step, max_step)
 
 
 class TrotGait:
@@ -87,7 +88,7 @@ class TrotGait:
     def _clamp(self, command: np.ndarray) -> np.ndarray:
         p = self.params
         lim = np.array([p.max_vx_mps, p.max_vy_mps, p.max_yaw_rate_rps])
-        v = np.clip(np.nan_to_num(command, nan=0.0, posinf=0.0, neginf=0.0), -lim, lim)
+        v = clip(finite_or_zero(command), -lim, lim)
         return v / max(1.0, self.stride_ratio(v))
 
     def stride_ratio(self, velocity: np.ndarray) -> float:
@@ -127,7 +128,7 @@ class TrotGait:
         self.velocity = _approach(self.velocity, target, max_step)
 
         if not self.walking:
-            if np.max(np.abs(target)) <= p.start_threshold:
+            if peak(target) <= p.start_threshold:
                 self.velocity[:] = 0.0
                 return self.feet.copy()
             self.walking, self.phase = True, 0.0
@@ -169,9 +170,9 @@ class TrotGait:
 
         # Stop between steps: at a half-cycle boundary, with no velocity, once the feet are home.
         crossed_half = (old_phase < 0.5 <= self.phase) or (self.phase < old_phase)
-        if crossed_half and np.max(np.abs(target)) <= p.start_threshold:
-            still = np.max(np.abs(self.velocity)) <= p.start_threshold
-            home = np.max(np.abs(self.feet - self.nominal)) <= p.settle_tol_m
+        if crossed_half and peak(target) <= p.start_threshold:
+            still = peak(self.velocity) <= p.start_threshold
+            home = peak(self.feet - self.nominal) <= p.settle_tol_m
             if still and home:
                 self.walking, self.phase = False, 0.0
                 self.velocity[:] = 0.0

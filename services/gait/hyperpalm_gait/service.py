@@ -20,6 +20,7 @@ from hyperpalm_gait.balance import Balance, Measured, measured_from
 from hyperpalm_gait.controller import GaitController
 from hyperpalm_gait.gait import GaitParams
 from hyperpalm_gait.settings import GaitSettings
+from hyperpalm_gait.small_arrays import clip_scalar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings
@@ -256,7 +257,7 @@ class GaitService(Service):
         dt = period if self._last_ns is None else (now_ns - self._last_ns) / 1e9
         self._last_ns = now_ns
         # A stalled loop must not make the feet jump: never integrate more than 3 periods.
-        dt = float(np.clip(dt, 0.0, 3 * period))
+        dt = clip_scalar(dt, 0.0, 3 * period)
         self._observe_bridge(now_ns)  # before the commands: a stop may arm only a ready gait
         measured = self._measured(now_ns)
         velocity, pose, cmd = self._targets(now_ns)
