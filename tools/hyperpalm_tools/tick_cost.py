@@ -211,6 +211,7 @@ def camera_rig() -> tuple[Rig, Callable[[], str]]:
     bus = _rig_bus()
     svc = CameraService(bus, CameraSettings(driver="demo"), threaded=False)
     period_ns = int(1e9 / svc.settings.fps)
+
     def tick(i: int) -> None:
         svc.tick(T0_NS + i * period_ns)
 

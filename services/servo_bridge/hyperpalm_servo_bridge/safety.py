@@ -258,8 +258,8 @@ class SafetyChain:
             self.counters.rejected += 1
             self._notes.note(SafetyLayer.REJECT, now, f"{msg.commander}: old seq {msg.header.seq}")
             return False
-        clamped = np.clip(q, self.cfg.lower, self.cfg.upper)
-        if np.any(clamped != q):
+        clamped = np.minimum(np.maximum(q, self.cfg.lower), self.cfg.upper)  # np.clip, cheaper
+        if (clamped != q).any():
             self.counters.clamped += 1
             joints = [JOINT_NAMES[i] for i in np.flatnonzero(clamped != q)]
             self._notes.note(SafetyLayer.CLAMP, now, f"clamped {', '.join(joints)}")
@@ -275,7 +275,7 @@ class SafetyChain:
             return "wrong joint set"
         if q.shape != (len(JOINT_NAMES),):
             return f"{q.size} positions, need {len(JOINT_NAMES)}"
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             return "non-finite position"
         age = now - msg.header.stamp_ns / 1e9
         if self.cfg.max_age_s > 0 and abs(age) > self.cfg.max_age_s:
@@ -302,7 +302,7 @@ class SafetyChain:
     # --- output ------------------------------------------------------------------------
     def step(self, now: float, measured: np.ndarray | None) -> Command:
         """Advance the chain to ``now``; ``measured`` is the driver's read-back, if any."""
-        if measured is not None and measured.shape == (12,) and np.all(np.isfinite(measured)):
+        if measured is not None and measured.shape == (12,) and np.isfinite(measured).all():
             self._measured = np.array(measured, dtype=np.float64)
         dt = 0.0 if self._last_step is None else min(max(now - self._last_step, 0.0), _MAX_DT_S)
         self._last_step = now
@@ -391,16 +391,16 @@ class SafetyChain:
             desired = self._ramp_from + alpha * (self._target - self._ramp_from)
             if alpha >= 1.0:
                 self._set_phase(Phase.ACTIVE, f"following {self.lease_holder}")
-        step = np.clip(
-            desired - self._cmd, -self.cfg.max_speed_rps * dt, self.cfg.max_speed_rps * dt
-        )
-        if np.any(step != desired - self._cmd):
+        wanted = desired - self._cmd
+        limit = self.cfg.max_speed_rps * dt
+        step = np.minimum(np.maximum(wanted, -limit), limit)
+        if (step != wanted).any():
             self.counters.rate_limited += 1
             self._notes.note(
                 SafetyLayer.RATE_LIMIT, now, f"rate limited to {self.cfg.max_speed_rps:g} rad/s"
             )
         self._cmd = self._cmd + step
-        if not np.all(np.isfinite(self._cmd)):  # cannot happen; if it does, fail safe
+        if not np.isfinite(self._cmd).all():  # cannot happen; if it does, fail safe
             self.estop(now, "internal error: non-finite command")
             return Command(False, None)
         return Command(True, self._cmd.copy())

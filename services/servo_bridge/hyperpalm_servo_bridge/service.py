@@ -38,6 +38,11 @@ TIGHTER_IS_LOWER = ("max_speed_rps", "watchdog_hold_ms", "watchdog_sit_ms", "max
 check off, so it counts as the loosest)."""
 
 
+def _finite_list(a: np.ndarray) -> list[float]:
+    """``np.nan_to_num(a).tolist()``, without nan_to_num's cost (~25 µs) when all is finite."""
+    return (a if np.isfinite(a).all() else np.nan_to_num(a)).tolist()
+
+
 class ServoBridgeService(Service):
     """Runs the safety chain at 100 Hz (the gait's rate) and owns the servo driver."""
 
@@ -183,7 +188,7 @@ class ServoBridgeService(Service):
         q = measured if measured is not None else cmd.positions
         if q is None:
             q = self._last_q
-        if q is None or not np.all(np.isfinite(q)):
+        if q is None or not np.isfinite(q).all():
             return
         vel = self.driver.read_velocities()
         if vel is None:
@@ -195,9 +200,9 @@ class ServoBridgeService(Service):
             keys.JOINT_STATES,
             JointStates(
                 header=self.header(self._origin_ns),
-                positions_rad=np.clip(q, -6.3, 6.3).tolist(),
-                velocities_rps=np.nan_to_num(vel).tolist(),
-                efforts_nm=(np.zeros(12) if eff is None else np.nan_to_num(eff)).tolist(),
+                positions_rad=np.minimum(np.maximum(q, -6.3), 6.3).tolist(),
+                velocities_rps=_finite_list(vel),
+                efforts_nm=[0.0] * 12 if eff is None else _finite_list(eff),
                 torque_enabled=self.torque_on,
             ),
         )
