@@ -109,8 +109,13 @@ class DemoRenderer:
         self.frame = 0
 
     def _to_units(self, depth_m: np.ndarray, noise: np.ndarray) -> np.ndarray:
-        noisy = depth_m + noise * (DEPTH_NOISE_AT_1M * depth_m * depth_m)
-        return np.clip(noisy / self.intr.depth_scale_m, 0, 65535).astype(np.uint16)
+        # depth + noise * (k * depth * depth), then to sensor units, in one buffer
+        noisy = depth_m * DEPTH_NOISE_AT_1M
+        noisy *= depth_m
+        noisy *= noise
+        noisy += depth_m
+        noisy /= self.intr.depth_scale_m
+        return np.clip(noisy, 0, 65535, out=noisy).astype(np.uint16)
 
     def transform(self, photo: HandPhoto, s: HandState) -> np.ndarray:
         """2x3 affine from photo pixels to frame pixels."""
@@ -148,9 +153,14 @@ class DemoRenderer:
             hand = cv2.warpAffine(photo.mask, roi, size, flags=cv2.INTER_NEAREST) > 127
             box = (slice(y0, y1), slice(x0, x1))
             back = color[box].astype(np.float32)
-            color[box] = (back + alpha * (img.astype(np.float32) - back)).astype(np.uint8)
+            # back + alpha * (img - back), in place: the same float32 operations, no temporaries
+            blend = img.astype(np.float32)
+            blend -= back
+            blend *= alpha
+            blend += back
+            color[box] = blend.astype(np.uint8)
             plane = self._to_units(self._hand_plane(s, x0, y0, x1, y1), self._noise[k][box])
-            depth[box] = np.where(hand, plane, depth[box])
+            np.copyto(depth[box], plane, where=hand)
             mask[box] = hand
         return color, depth, mask
 
@@ -163,5 +173,6 @@ class DemoRenderer:
         p0 = np.array([s.x_m, s.y_m, s.z_m])
         xs = (np.arange(x0, x1, dtype=np.float32) - i.cx) / i.fx
         ys = (np.arange(y0, y1, dtype=np.float32) - i.cy) / i.fy
-        denom = n[0] * xs[None, :] + n[1] * ys[:, None] + n[2]
-        return (float(n @ p0) / denom).astype(np.float32)
+        denom = np.add.outer(n[1] * ys, n[0] * xs)  # float64, as numpy's scalars make it
+        denom += n[2]
+        return np.divide(float(n @ p0), denom, out=denom).astype(np.float32)
