@@ -23,13 +23,21 @@ def patch_depth(depth: np.ndarray, uv: F64, half: int, near_m: float | None, ban
     if near_m is not None:
         # Background rejection: only depths near the hand's own depth count.
         z[np.abs(z - near_m) > band_m] = np.nan
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(z, axis=1)
+    med = row_nanmedian(z)
     return np.where(np.isfinite(med), med, 0.0)
+
+
+def row_nanmedian(z: F64) -> F64:
+    """``np.nanmedian(z, axis=1)`` (NaN for a row with no number), at a tenth of its cost:
+    for small arrays numpy takes a masked-array path that cost ~0.25 ms a call."""
+    s = np.sort(z, axis=1)  # NaN sorts last
+    n = np.count_nonzero(~np.isnan(z), axis=1)
+    rows = np.arange(len(z))
+    low = s[rows, np.maximum((n - 1) // 2, 0)]
+    high = s[rows, np.minimum(n // 2, z.shape[1] - 1)]
+    med = np.where(n % 2 == 1, low, (low + high) / 2)
+    med[n == 0] = np.nan
+    return med
 
 
 def fan_pattern(rows: int) -> F64:
