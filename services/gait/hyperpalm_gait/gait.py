@@ -7,7 +7,9 @@ level, heading with the robot). A foot on the ground moves in it at -(v + ω × 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -15,6 +17,7 @@ from hyperpalm_gait.small_arrays import clip, finite_or_zero, peak
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.kinematics import nominal_feet
 
+T = TypeVar("T", float, np.ndarray)
 PAIR_OFFSET = np.array([0.0, 0.5, 0.5, 0.0])
 """Phase offset per leg (fl, fr, rl, rr): fl+rr swing together, then fr+rl."""
 
@@ -51,8 +54,9 @@ class GaitParams:
         return 1.0 - self.duty
 
 
-def hermite(s: float, p0: np.ndarray, p1: np.ndarray, v: np.ndarray, duration: float) -> np.ndarray:
-    """Cubic from p0 to p1 over s in [0, 1], leaving and arriving at velocity v.
+def hermite(s: float, p0: T, p1: T, v: T, duration: float) -> T:
+    """Cubic from p0 to p1 over s in [0, 1], leaving and arriving at velocity v (floats or
+    arrays alike).
 
     With v the ground's velocity in the body frame, the foot leaves and meets the ground
     without a velocity jump (no scuff at lift-off, no slip at touchdown).
@@ -120,6 +124,48 @@ class TrotGait:
         target[:, :2] += self.placement
         return target
 
+    def _move_feet(self, dt: float, old_phase: float) -> None:
+        """One tick of every foot, from ``old_phase`` to ``self.phase``; leg by leg on Python
+        floats, which for four legs is several times cheaper than numpy's masked updates."""
+        p = self.params
+        sf, period = p.swing_fraction, p.period_s
+        vx, vy, wz = (float(v) for v in self.velocity)
+        touchdown = self._touchdown(self.velocity).tolist()
+        nominal = self.nominal.tolist()
+        feet = self.feet.tolist()
+        liftoff = self._liftoff.tolist()
+        swing_s = period * sf
+        for i, offset in enumerate(PAIR_OFFSET.tolist()):
+            was = (old_phase - offset) % 1.0 < sf
+            local = (self.phase - offset) % 1.0
+            swinging = local < sf
+            x, y, z = feet[i]
+            # Ground contact: the foot stays put in the world, so it slides back in the stance
+            # frame; a foot lifting off this tick slid until the phase boundary, and leaves
+            # from there.
+            ground_dt = (dt - local * period if not was else 0.0) if swinging else dt
+            if ground_dt > 0:
+                x, y = x + (-vx + wz * y) * ground_dt, y + (-vy - wz * x) * ground_dt
+            if not swinging:
+                z = nominal[i][2]
+            elif not was:
+                liftoff[i] = [x, y, z]
+            nx, ny, nz = nominal[i]
+            if swinging:
+                s = local / sf
+                gx, gy = -vx + wz * ny, -vy - wz * nx
+                x = hermite(s, liftoff[i][0], touchdown[i][0], gx, swing_s)
+                y = hermite(s, liftoff[i][1], touchdown[i][1], gy, swing_s)
+                z = nz + p.step_height_m * 0.5 * (1 - math.cos(2 * math.pi * s))
+            elif was:  # landed this tick, at the touchdown point
+                tx, ty, _ = touchdown[i]
+                x = tx if math.isfinite(tx) else x
+                y = ty if math.isfinite(ty) else y
+                z = nz
+            feet[i] = [x, y, z]
+        self.feet = np.array(feet)
+        self._liftoff = np.array(liftoff)
+
     def step(self, dt: float, command: np.ndarray) -> np.ndarray:
         """Advance by dt seconds towards (vx, vy, yaw rate) and return the feet (4, 3)."""
         p = self.params
@@ -134,39 +180,9 @@ class TrotGait:
             self.walking, self.phase = True, 0.0
             self._liftoff = self.feet.copy()
 
-        was_swinging = self.swinging()
         old_phase = self.phase
         self.phase = (self.phase + dt / p.period_s) % 1.0
-        swinging = self.swinging()
-
-        vx, vy, wz = self.velocity
-        local = (self.phase - PAIR_OFFSET) % 1.0
-        starting = swinging & ~was_swinging
-        # Ground contact: the foot stays put in the world, so it slides back in the stance frame;
-        # a foot lifting off this tick slid until the phase boundary, and leaves from there.
-        ground_dt = np.where(starting, dt - local * p.period_s, dt)
-        ground_dt[swinging & was_swinging] = 0.0
-        slides = ground_dt > 0
-        px, py = self.feet[slides, 0].copy(), self.feet[slides, 1].copy()
-        self.feet[slides, 0] = px + (-vx + wz * py) * ground_dt[slides]
-        self.feet[slides, 1] = py + (-vy - wz * px) * ground_dt[slides]
-        self.feet[~swinging, 2] = self.nominal[~swinging, 2]
-        self._liftoff[starting] = self.feet[starting]
-        touchdown = self._touchdown(self.velocity)
-        swing_s = p.period_s * p.swing_fraction
-        for i in np.flatnonzero(swinging):
-            s = local[i] / p.swing_fraction
-            nx, ny = self.nominal[i, :2]
-            ground = np.array([-vx + wz * ny, -vy - wz * nx])
-            self.feet[i, :2] = hermite(s, self._liftoff[i, :2], touchdown[i, :2], ground, swing_s)
-            self.feet[i, 2] = self.nominal[i, 2] + p.step_height_m * 0.5 * (
-                1 - np.cos(2 * np.pi * s)
-            )
-        landed = was_swinging & ~swinging
-        self.feet[landed] = np.where(
-            np.isfinite(touchdown[landed]), touchdown[landed], self.feet[landed]
-        )
-        self.feet[landed, 2] = self.nominal[landed, 2]
+        self._move_feet(dt, old_phase)
 
         # Stop between steps: at a half-cycle boundary, with no velocity, once the feet are home.
         crossed_half = (old_phase < 0.5 <= self.phase) or (self.phase < old_phase)
