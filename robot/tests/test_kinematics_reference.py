@@ -22,7 +22,9 @@ from hyperpalm_robot.kinematics import (
 ROBOTS = [ROBOT, dataclasses.replace(ROBOT, upper_length_m=0.1, abduction_offset_m=0.03)]
 
 
-def poses(rng: np.random.Generator, n: int, spread: float) -> list[tuple[np.ndarray, ...]]:
+def poses(
+    rng: np.random.Generator, n: int, spread: float
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Feet, translation and rpy: small offsets from the stance, or far out of reach."""
     out = []
     for _ in range(n):

@@ -21,7 +21,6 @@ import json
 import math
 import os
 import pstats
-import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -51,17 +50,17 @@ def _rig_bus() -> Any:
     class RigBus(MemoryBus):
         def __init__(self) -> None:
             super().__init__(max_future_ms=0)
-            self._handlers: list[tuple[str, RawHandler]] = []
+            self._rig_subs: list[tuple[str, RawHandler]] = []
             self._routes: dict[str, list[RawHandler]] = {}
 
         def subscribe_raw(self, pattern: str, handler: RawHandler) -> None:
-            self._handlers.append((pattern, handler))
+            self._rig_subs.append((pattern, handler))
             self._routes.clear()
 
         def put_raw(self, key: str, payload: bytes) -> None:
             route = self._routes.get(key)
             if route is None:
-                route = [h for p, h in self._handlers if key_matches(p, key)]
+                route = [h for p, h in self._rig_subs if key_matches(p, key)]
                 self._routes[key] = route
             for handler in route:
                 handler(key, payload)
@@ -357,4 +356,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()
