@@ -11,7 +11,7 @@ export UV_LINK_MODE ?= copy
 TORCH_WHEELS ?= /opt/wheels
 
 .PHONY: install demo test test-deps test-unit test-integration test-slim lint fmt typecheck \
-        bench train-gesture loso-gesture gesture-torch hand-model schemas clean
+        bench profile train-gesture loso-gesture gesture-torch hand-model schemas clean
 
 ## install: every package of the workspace in .venv, plus the hand-landmark model bundle
 install:
@@ -67,7 +67,7 @@ fmt:
 # checked against its real types), then the tests, benches and scripts beside them as files.
 PACKAGES := $(notdir $(wildcard schemas/hyperpalm_* runtime/hyperpalm_* robot/hyperpalm_* \
               libs/*/hyperpalm_* services/*/hyperpalm_* tools/hyperpalm_*))
-BESIDE := $(wildcard tests */tests libs/*/tests services/*/tests services/*/bench services/*/tools)
+BESIDE := $(wildcard bench tests */tests libs/*/tests services/*/tests services/*/bench services/*/tools)
 typecheck:
 	$(RUN) mypy $(addprefix -p ,$(PACKAGES))
 	$(RUN) mypy $(BESIDE)
@@ -79,6 +79,12 @@ schemas:
 ## bench: the pipeline benchmark (see README)
 bench:
 	$(RUN) hyperpalm bench
+
+## profile: cProfile of one service's tick in process, e.g. make profile SERVICE=gait
+## (docs/profiling.md; SERVICE: gait, servo_bridge, servo_bridge_dry, camera, pose)
+SERVICE ?= gait
+profile:
+	nice -n 10 $(RUN) python bench/tick_cost.py --profile $(SERVICE) --sort tottime
 
 ## train-gesture: fetch and verify the gesture data (from $$HYPERPALM_DATA), retrain both gesture
 ## models and rewrite the report (torch, CPU build, training only)

@@ -1,7 +1,7 @@
 """Per-tick CPU of each service, a baseline checkout against this one, interleaved in one run.
 
     git worktree add --detach /tmp/hp-base main     # or any commit to compare against
-    nice -n 10 python -m hyperpalm_tools.tick_ab --baseline /tmp/hp-base [--rounds 5]
+    nice -n 10 python bench/tick_ab.py --baseline /tmp/hp-base [--rounds 5]
 
 Each round runs ``tick_cost`` once per service and side, in a fresh process, alternating which
 side goes first, with PYTHONPATH set to that side's packages (the venv is this checkout's, so
@@ -92,7 +92,7 @@ def render(rows: list[dict[str, Any]]) -> str:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--baseline", type=Path, required=True, help="a checkout to compare against")
-    p.add_argument("--candidate", type=Path, default=HERE.parents[2], help="default: this one")
+    p.add_argument("--candidate", type=Path, default=HERE.parents[1], help="default: this one")
     p.add_argument("--services", default=DEFAULT_SERVICES)
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--rounds", type=int, default=5)

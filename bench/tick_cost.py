@@ -1,14 +1,14 @@
 """CPU cost of one tick of each service, in process, on a MemoryBus: no Zenoh, no pipeline.
 
-    python -m hyperpalm_tools.tick_cost [--services gait,servo_bridge] [--ticks 2000]
-    python -m hyperpalm_tools.tick_cost --profile gait [--ticks 3000] [--sort tottime]
+    python bench/tick_cost.py [--services gait,servo_bridge] [--ticks 2000]
+    python bench/tick_cost.py --profile gait [--ticks 3000] [--sort tottime]
 
 Each rig drives a real service the way the pipeline does: its inputs arrive as encoded payloads
 (their decoding is the service's cost, as in its Zenoh callbacks), then ``tick`` runs and its
 outputs are encoded. A tick's cost is the process CPU time (``time.process_time_ns``) of
 delivering that tick's inputs plus the tick. ``--profile`` runs one rig under cProfile instead.
 
-This file imports only the services' packages, never ``hyperpalm_tools``: ``tick_ab`` runs it
+It imports only the services' packages (no tools): ``tick_ab.py`` runs it
 as a script against another checkout (a baseline) through PYTHONPATH.
 """
 
