@@ -10,8 +10,8 @@ export UV_LINK_MODE ?= copy
 # where a CPU build of torch lies (training only); any pip index with torch works too
 TORCH_WHEELS ?= /opt/wheels
 
-.PHONY: uv install install-runtime demo test test-deps test-unit test-integration test-slim lint fmt typecheck \
-        bench train-gesture loso-gesture gesture-torch hand-model schemas clean
+.PHONY: uv install install-runtime demo test test-deps test-unit test-integration test-slim lint fmt \
+        typecheck bench profile train-gesture loso-gesture gesture-torch hand-model schemas clean
 
 ## install: every package of the workspace in .venv with every extra and the dev tools (ruff,
 ## mypy, pytest, Playwright: the root's `dev` group), plus the hand-landmark model bundle
@@ -84,7 +84,7 @@ fmt:
 # checked against its real types), then the tests, benches and scripts beside them as files.
 PACKAGES := $(notdir $(wildcard schemas/hyperpalm_* runtime/hyperpalm_* robot/hyperpalm_* \
               libs/*/hyperpalm_* services/*/hyperpalm_* tools/hyperpalm_*))
-BESIDE := $(wildcard tests */tests libs/*/tests services/*/tests services/*/bench services/*/tools)
+BESIDE := $(wildcard bench tests */tests libs/*/tests services/*/tests services/*/bench services/*/tools)
 typecheck:
 	$(RUN) mypy $(addprefix -p ,$(PACKAGES))
 	$(RUN) mypy $(BESIDE)
@@ -96,6 +96,12 @@ schemas:
 ## bench: the pipeline benchmark (see README)
 bench:
 	$(RUN) hyperpalm bench
+
+## profile: cProfile of one service's tick in process, e.g. make profile SERVICE=gait
+## (docs/profiling.md; SERVICE: gait, servo_bridge, servo_bridge_dry, camera, pose)
+SERVICE ?= gait
+profile:
+	nice -n 10 $(RUN) python bench/tick_cost.py --profile $(SERVICE) --sort tottime
 
 ## train-gesture: fetch and verify the gesture data (from $$HYPERPALM_DATA), retrain both gesture
 ## models and rewrite the report (torch, CPU build, training only)
