@@ -16,10 +16,10 @@ import socket
 
 import numpy as np
 
-from hyperpalm_gait.balance import Balance, Measured, measured_from
-from hyperpalm_gait.controller import GaitController
-from hyperpalm_gait.gait import GaitParams
 from hyperpalm_gait.settings import GaitSettings
+from hyperpalm_robot.balance import Balance, Measured, measured_from
+from hyperpalm_robot.gait import GaitParams
+from hyperpalm_robot.gait_controller import GaitController
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import RuntimeSettings

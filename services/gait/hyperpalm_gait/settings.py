@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
-from hyperpalm_gait.controller import WALK_REACH_M
+from hyperpalm_robot.gait_controller import WALK_REACH_M
 from hyperpalm_runtime.settings import HyperpalmSettings
 
 

@@ -15,7 +15,7 @@ Bring-up: mount the board, pick the placement whose x points forward and z up, t
 robot by hand and check the signs with ``hyperpalm echo 'hyperpalm/*/robot/body_state'``
 (nose down = positive pitch, left side down = negative roll) *before* letting the gait use it.
 The gait also switches its balance off by itself if the correction stays saturated (see
-hyperpalm_gait.balance), which is what a wrong sign looks like.
+hyperpalm_robot.balance), which is what a wrong sign looks like.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hyperpalm_gait.gait import GaitParams, TrotGait
+from hyperpalm_robot.gait import GaitParams, TrotGait
 from hyperpalm_robot.kinematics import nominal_feet
 
 DT = 0.01

@@ -8,8 +8,8 @@ import itertools
 import numpy as np
 import pytest
 
-from hyperpalm_gait.controller import GaitController
 from hyperpalm_robot.description import ROBOT
+from hyperpalm_robot.gait_controller import GaitController
 
 MARGIN_RPS = 0.8 * ROBOT.servo.no_load_speed_rps
 DT = 0.01

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_gait.balance import Balance, Measured
-from hyperpalm_gait.gait import GaitParams, TrotGait
+from hyperpalm_robot.balance import Balance, Measured
 from hyperpalm_robot.description import ROBOT, RobotDescription
+from hyperpalm_robot.gait import GaitParams, TrotGait
 from hyperpalm_robot.kinematics import body_ik_rolling, leg_lengths, standing_angles
 
 WALK_REACH_M = 0.205
@@ -102,19 +102,7 @@ class GaitController:
         ``measured`` is the body's current tilt and velocity if known; without it (or without
         a Balance) the legs run open loop."""
         dt = float(np.clip(dt, 0.0, 0.1))
-        target = clamp_pose(np.asarray(pose, dtype=float), self.robot)
-        velocity = np.nan_to_num(np.asarray(velocity, dtype=float), nan=0.0)
-        if self._stand_from is not None:  # standing up: nothing moves but the blend
-            target, velocity = np.zeros(6), np.zeros(3)
-        if self.gait.walking or np.max(np.abs(velocity)) > self.gait.params.start_threshold:
-            # On two diagonal feet a steep tilt carries the body's weight off the support line.
-            target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
-            target = self._within_walk_reach(target)
-        self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
-        moving = bool(np.max(np.abs(velocity)) > self.gait.params.start_threshold)
-        rpy = self._balanced(measured, moving, legs_follow)
-        scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
-        feet = self.gait.step(dt, velocity * scale)
+        feet, rpy = self.advance(dt, velocity, pose, measured, legs_follow)
         q, ok = body_ik_rolling(feet, self.pose[:3], rpy, self.robot)
         if not ok:
             self.unreachable += 1
@@ -133,6 +121,32 @@ class GaitController:
                 q = self._q + np.clip(q - self._q, -step, step)
         self._q = q
         return q
+
+    def advance(
+        self,
+        dt: float,
+        velocity: np.ndarray,
+        pose: np.ndarray,
+        measured: Measured | None = None,
+        legs_follow: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The body's part of ``step`` without the IK: slew the pose and walk the trot; the
+        feet (4, 3) in the stance frame and the body orientation for the IK. The command
+        preview runs this alone, so its body path is the robot's."""
+        dt = float(np.clip(dt, 0.0, 0.1))
+        target = clamp_pose(np.asarray(pose, dtype=float), self.robot)
+        velocity = np.nan_to_num(np.asarray(velocity, dtype=float), nan=0.0)
+        if self._stand_from is not None:  # standing up: nothing moves but the blend
+            target, velocity = np.zeros(6), np.zeros(3)
+        if self.gait.walking or np.max(np.abs(velocity)) > self.gait.params.start_threshold:
+            # On two diagonal feet a steep tilt carries the body's weight off the support line.
+            target[3:5] = np.clip(target[3:5], -self.walk_tilt_rad, self.walk_tilt_rad)
+            target = self._within_walk_reach(target)
+        self.pose += np.clip(target - self.pose, -self._rate * dt, self._rate * dt)
+        moving = bool(np.max(np.abs(velocity)) > self.gait.params.start_threshold)
+        rpy = self._balanced(measured, moving, legs_follow)
+        scale = self._crouch_scale() * (self.balance.speed_scale if self.balance else 1.0)
+        return self.gait.step(dt, velocity * scale), rpy
 
     def _balanced(self, measured: Measured | None, moving: bool, legs_follow: bool) -> np.ndarray:
         """The body orientation for the IK, corrected by the balance feedback; it also sets

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hyperpalm_gait.balance import Balance, BalanceGains, Measured, measured_from
+from hyperpalm_robot.balance import Balance, BalanceGains, Measured, measured_from
 
 MS = 1_000_000
 
@@ -43,7 +43,8 @@ def test_a_drifting_body_is_caught_by_stepping_into_the_drift() -> None:
 
 def test_velocity_is_turned_into_the_body_frame() -> None:
     m = measured_from((0.0, 0.0, 90.0), (0.0, 0.3, 0.0), stamp_ns=1)
-    np.testing.assert_allclose(m.velocity_mps, [0.3, 0.0], atol=1e-12)
+    assert m.velocity_mps is not None
+    np.testing.assert_allclose(m.velocity_mps, np.array([0.3, 0.0]), atol=1e-12)
     m = measured_from((10.0, -5.0, 0.0), (0.1, 0.0, 0.0), stamp_ns=1)
     np.testing.assert_allclose(m.tilt_rad, np.radians([10.0, -5.0]))
 

@@ -1,0 +1,86 @@
+"""Where a body command takes the body over the next second or two: the gait's own pose slews,
+walk limits and trot run forward on a copy of its state (no IK but at the end, no physics).
+
+The body frame's origin walks at the trot's smoothed velocity; the body pose is its offset from
+there. Paths are in the frame of the body's heading and stance origin at the start (x forward,
+y left, z up), so a viewer places them at the measured body.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from hyperpalm_robot.description import ROBOT, RobotDescription
+from hyperpalm_robot.gait_controller import GaitController
+from hyperpalm_robot.kinematics import body_ik_rolling
+from hyperpalm_schemas.rotations import planar_rotation
+
+
+@dataclass(frozen=True)
+class BodyPath:
+    """The predicted body: times (N,), positions (N, 3) and roll, pitch, yaw (N, 3), then the
+    joint angles (12,) at the end, for a ghost robot."""
+
+    t: np.ndarray
+    position: np.ndarray
+    rpy: np.ndarray
+    joints_end: np.ndarray
+
+
+class BodyPredictor:
+    """A shadow of the gait's controller, stepped with the commands sent, that predicts ahead.
+
+    ``follow`` keeps it in step with the robot (the commands that went out, at their spacing);
+    ``predict`` runs a copy forward under one command and leaves the shadow as it was.
+    """
+
+    def __init__(
+        self, controller: GaitController | None = None, robot: RobotDescription = ROBOT
+    ) -> None:
+        """``controller``: one built as the gait builds its own (the gait's settings); the
+        defaults are the gait's defaults. It must have no balance feedback: a prediction has
+        no measured body to close the loop on."""
+        self.robot = robot
+        self._fresh = controller or GaitController(robot=robot)
+        self._fresh.balance = None
+        self.shadow = copy.deepcopy(self._fresh)
+
+    def reset(self) -> None:
+        """The robot stands again from neutral (started, or ready after an interruption)."""
+        self.shadow = copy.deepcopy(self._fresh)
+
+    def follow(self, dt: float, velocity: np.ndarray, pose: np.ndarray) -> None:
+        """The gait obeyed ``velocity`` (vx, vy, yaw rate) and ``pose`` (6,) for ``dt`` s."""
+        while dt > 1e-9:  # the gait's own 10 ms steps or fewer: its slews are per step
+            h = min(dt, 0.05)
+            self.shadow.advance(h, velocity, pose)
+            dt -= h
+
+    def predict(
+        self, velocity: np.ndarray, pose: np.ndarray, horizon_s: float = 1.5, dt: float = 0.05
+    ) -> BodyPath:
+        """The body under (``velocity``, ``pose``) held for ``horizon_s``, sampled every ``dt``
+        (the first sample is now). The slews are linear approaches, so a coarser step than
+        the gait's 10 ms changes the path by little (tested against 10 ms and the sim)."""
+        c = copy.deepcopy(self.shadow)
+        n = max(1, round(horizon_s / dt))
+        t = np.arange(n + 1) * dt
+        position, rpy = np.zeros((n + 1, 3)), np.zeros((n + 1, 3))
+        origin, heading = np.zeros(2), 0.0
+        feet, body_rpy = c.gait.feet.copy(), c.pose[3:].copy()
+        for k in range(n + 1):
+            offset = planar_rotation(heading) @ c.pose[:2]
+            position[k] = (*(origin + offset), self.robot.stand_height_m + c.pose[2])
+            rpy[k] = (c.pose[3], c.pose[4], heading + c.pose[5])
+            if k == n:
+                break
+            feet, body_rpy = c.advance(dt, velocity, pose)
+            vx, vy, wz = c.gait.velocity
+            # The walked velocity holds over the step (the trot's own slide of the feet).
+            origin = origin + planar_rotation(heading + 0.5 * wz * dt) @ np.array([vx, vy]) * dt
+            heading += wz * dt
+        joints, _ = body_ik_rolling(feet, c.pose[:3], body_rpy, self.robot)
+        return BodyPath(t, position, rpy, np.asarray(joints, dtype=float))
