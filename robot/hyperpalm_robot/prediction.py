@@ -62,25 +62,40 @@ class BodyPredictor:
     def predict(
         self, velocity: np.ndarray, pose: np.ndarray, horizon_s: float = 1.5, dt: float = 0.05
     ) -> BodyPath:
-        """The body under (``velocity``, ``pose``) held for ``horizon_s``, sampled every ``dt``
-        (the first sample is now). The slews are linear approaches, so a coarser step than
-        the gait's 10 ms changes the path by little (tested against 10 ms and the sim)."""
-        c = copy.deepcopy(self.shadow)
-        n = max(1, round(horizon_s / dt))
-        t = np.arange(n + 1) * dt
-        position, rpy = np.zeros((n + 1, 3)), np.zeros((n + 1, 3))
-        origin, heading = np.zeros(2), 0.0
-        feet, body_rpy = c.gait.feet.copy(), c.pose[3:].copy()
-        for k in range(n + 1):
-            offset = planar_rotation(heading) @ c.pose[:2]
-            position[k] = (*(origin + offset), self.robot.stand_height_m + c.pose[2])
-            rpy[k] = (c.pose[3], c.pose[4], heading + c.pose[5])
-            if k == n:
-                break
-            feet, body_rpy = c.advance(dt, velocity, pose)
-            vx, vy, wz = c.gait.velocity
-            # The walked velocity holds over the step (the trot's own slide of the feet).
-            origin = origin + planar_rotation(heading + 0.5 * wz * dt) @ np.array([vx, vy]) * dt
-            heading += wz * dt
-        joints, _ = body_ik_rolling(feet, c.pose[:3], body_rpy, self.robot)
-        return BodyPath(t, position, rpy, np.asarray(joints, dtype=float))
+        """``predict_from`` a copy of the shadow: the shadow stays as it was."""
+        return predict_from(copy.deepcopy(self.shadow), velocity, pose, horizon_s, dt, self.robot)
+
+
+def predict_from(
+    c: GaitController,
+    velocity: np.ndarray,
+    pose: np.ndarray,
+    horizon_s: float = 1.5,
+    dt: float = 0.05,
+    robot: RobotDescription = ROBOT,
+) -> BodyPath:
+    """The body under (``velocity``, ``pose``) held for ``horizon_s`` from the state of ``c``
+    (which it advances), sampled every ``dt`` (the first sample is now). Rows of (n, 3) and
+    (n, 6) arrays are the commands of the n steps in turn (the last one held), for a command
+    that is itself still slewing. The slews are linear approaches, so a coarser step than the
+    gait's 10 ms changes the path by little (tested against 10 ms and the sim)."""
+    n = max(1, round(horizon_s / dt))
+    v_rows, p_rows = np.atleast_2d(velocity), np.atleast_2d(pose)
+    t = np.arange(n + 1) * dt
+    position, rpy = np.zeros((n + 1, 3)), np.zeros((n + 1, 3))
+    origin, heading = np.zeros(2), 0.0
+    feet, body_rpy = c.gait.feet.copy(), c.pose[3:].copy()
+    for k in range(n + 1):
+        offset = planar_rotation(heading) @ c.pose[:2]
+        position[k] = (*(origin + offset), robot.stand_height_m + c.pose[2])
+        rpy[k] = (c.pose[3], c.pose[4], heading + c.pose[5])
+        if k == n:
+            break
+        row_v, row_p = v_rows[min(k, len(v_rows) - 1)], p_rows[min(k, len(p_rows) - 1)]
+        feet, body_rpy = c.advance(dt, row_v, row_p)
+        vx, vy, wz = c.gait.velocity
+        # The walked velocity holds over the step (the trot's own slide of the feet).
+        origin = origin + planar_rotation(heading + 0.5 * wz * dt) @ np.array([vx, vy]) * dt
+        heading += wz * dt
+    joints, _ = body_ik_rolling(feet, c.pose[:3], body_rpy, robot)
+    return BodyPath(t, position, rpy, np.asarray(joints, dtype=float))

@@ -17,6 +17,7 @@ from hyperpalm_schemas.hand import (
 from hyperpalm_schemas.header import SCHEMA_VERSION, Header, now_ns
 from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.params import ParamReply, ParamRequest
+from hyperpalm_schemas.preview import CommandPreview, PreviewConfirm
 from hyperpalm_schemas.robot import (
     JOINT_NAMES,
     JOINTS_PER_LEG,
@@ -53,6 +54,8 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         ClockReply,
         ParamRequest,
         ParamReply,
+        CommandPreview,
+        PreviewConfirm,
     )
 }
 
@@ -69,6 +72,7 @@ __all__ = [
     "CameraInfo",
     "ClockReply",
     "ColorFrame",
+    "CommandPreview",
     "ControlMode",
     "DecodeError",
     "DepthFrame",
@@ -90,6 +94,7 @@ __all__ = [
     "ModeState",
     "ParamReply",
     "ParamRequest",
+    "PreviewConfirm",
     "SafetyLayer",
     "SafetyState",
     "decode",

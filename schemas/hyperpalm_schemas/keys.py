@@ -16,6 +16,7 @@ from hyperpalm_schemas.control import BodyCommand, ModeState
 from hyperpalm_schemas.hand import EnrolPrompt, Gesture, HandLandmarks, HandPose
 from hyperpalm_schemas.health import Health
 from hyperpalm_schemas.params import ParamReply, ParamRequest
+from hyperpalm_schemas.preview import CommandPreview, PreviewConfirm
 from hyperpalm_schemas.robot import (
     BodyState,
     ClockReply,
@@ -75,6 +76,10 @@ GESTURE = Topic("hand/gesture", Gesture, "stream", "operator", "gesture label, p
 ENROL = Topic("hand/enrol", EnrolPrompt, "event", "operator", "enrolment prompt, progress")
 HAND_POSE = Topic("hand/pose", HandPose, "stream", "operator", "6D hand pose, camera frame")
 MODE_STATE = Topic("modes/state", ModeState, "event", "operator", "mode state machine")
+PREVIEW = Topic("modes/preview", CommandPreview, "stream", "operator", "predicted body path")
+PREVIEW_CONFIRM = Topic(
+    "modes/preview/confirm", PreviewConfirm, "event", "operator", "release a previewed command"
+)
 BODY_COMMAND = Topic("cmd/body", BodyCommand, "stream", "operator", "body velocity/pose, with TTL")
 JOINT_TARGETS = Topic("robot/joint_targets", JointTargets, "stream", "robot", "12 joint targets")
 JOINT_STATES = Topic("robot/joint_states", JointStates, "stream", "robot", "measured joints")
@@ -94,6 +99,8 @@ TOPICS: tuple[Topic[Message], ...] = (
     ENROL,
     HAND_POSE,
     MODE_STATE,
+    PREVIEW,
+    PREVIEW_CONFIRM,
     BODY_COMMAND,
     JOINT_TARGETS,
     JOINT_STATES,

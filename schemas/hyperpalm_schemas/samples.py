@@ -12,6 +12,7 @@ from hyperpalm_schemas.header import Header
 from hyperpalm_schemas.health import Health, HealthStatus
 from hyperpalm_schemas.keys import TOPICS, Topic
 from hyperpalm_schemas.params import ParamReply, ParamRequest
+from hyperpalm_schemas.preview import CommandPreview, PreviewConfirm
 from hyperpalm_schemas.robot import (
     BodyState,
     ClockReply,
@@ -130,6 +131,21 @@ def examples(seq: int = 1) -> list[Message]:
             reason="Open while armed",
             transitions=2,
         ),
+        CommandPreview(
+            header=h,
+            preview=True,
+            holding=True,
+            engagement=3,
+            still_s=0.2,
+            vx_mps=0.1,
+            yaw_rate_rps=0.2,
+            pose=(0.0, 0.0, -0.02, 0.05, 0.0, 0.0),
+            dt_s=0.05,
+            positions_m=[(0.005 * i, 0.0, 0.19) for i in range(21)],
+            rpy_rad=[(0.05, 0.0, 0.01 * i) for i in range(21)],
+            joints_end_rad=q12,
+        ),
+        PreviewConfirm(header=h, confirm=True, engagement=3),
         BodyCommand(header=h, ttl_ms=200, vx_mps=0.1, yaw_rate_rps=0.2, z_m=0.01, roll_rad=0.05),
         JointTargets(header=h, positions_rad=q12, commander="gait-1"),
         JointStates(

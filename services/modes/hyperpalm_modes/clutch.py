@@ -16,6 +16,7 @@ from hyperpalm_modes.interlock import Interlock, Limits
 from hyperpalm_modes.mapping import Mapper, Motion, hand_delta
 from hyperpalm_modes.nodepth import continues, frame_problem, nodepth_settings, pose_problem
 from hyperpalm_modes.pairing import Frame, too_old
+from hyperpalm_modes.preview import PreviewGate
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import (
     IDLE,
@@ -26,7 +27,7 @@ from hyperpalm_modes.state_machine import (
     Watchdog,
     step,
 )
-from hyperpalm_schemas import GestureLabel, HandPose, ModePhase, SafetyState
+from hyperpalm_schemas import GestureLabel, HandPose, ModePhase, PreviewConfirm, SafetyState
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,9 @@ class Clutch:
         self.log = EventLog(s.event_log_size)
         self.commanded = Motion()
         """The last command's fields: slew state while active, the pose a stop holds."""
+        self.gate = PreviewGate(s)
+        self.target = Motion()
+        """Where the hand asks the robot to be (the would-be command while the gate holds)."""
         self._latched_hand: HandPose | None = None
         self._latched_body = Motion()
         self._drive: HandPose | None = None
@@ -161,6 +165,15 @@ class Clutch:
             self._apply(step(self.state, Trigger.DISARM), now_ns, None)
         return None
 
+    def confirm(self, msg: PreviewConfirm) -> str:
+        """The operator's confirm of a previewed engagement; '' if it released it, else why
+        it did not (an old engagement, nothing held)."""
+        return self.gate.confirm(msg)
+
+    @property
+    def mapper_in_use(self) -> Mapper:
+        return self.nodepth_mapper if self.no_depth else self.mapper
+
     def hold(self) -> Stop:
         """The stop repeated while not driving: zero velocity, the pose held."""
         self.commanded = self.commanded.held()
@@ -174,8 +187,9 @@ class Clutch:
             self._latched_hand = self._drive = frame.pose
             if not frame.pose.has_depth:
                 t = replace(t, reason=f"{t.reason} without depth: no-depth gains and limits")
-            self._latched_body = self.commanded = self.commanded.held()
+            self._latched_body = self.commanded = self.target = self.commanded.held()
             self.watchdog.ok(now_ns)
+            self.gate.engage(now_ns)
         self.state = t.after
         out = None
         if t.action is Action.STOP:
@@ -183,6 +197,8 @@ class Clutch:
             self.commanded = self.commanded.held()
             out = Stop(self.commanded, frame.origin_stamp_ns if frame is not None else 0)
             self._drive = self._latched_hand = None
+            self.target = self.commanded
+            self.gate.stop()
             self.debounce.reset()
             self._prev_trigger = None
         if t.changed or t.action is not Action.NONE or edge:
@@ -202,5 +218,10 @@ class Clutch:
             target = mapper.target(self.state.mode, delta, self._latched_body)
         else:  # a short dropout: slow to a standstill and hold the pose until it ends or times out
             target = self.commanded.held()
-        self.commanded = mapper.slew(self.commanded, target, dt)
+        self.target = target
+        if self.gate.holding:  # the robot holds; the would-be command is only shown
+            self.gate.hand(pose if fresh else None, target, self.commanded, now_ns)
+            self.commanded = self.commanded.held()
+        else:
+            self.commanded = mapper.slew(self.commanded, target, dt)
         return Drive(self.commanded, pose.header.origin_stamp_ns if pose is not None else 0)

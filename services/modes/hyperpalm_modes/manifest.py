@@ -9,8 +9,14 @@ MANIFEST = ServiceManifest(
     module="hyperpalm_modes",
     service="hyperpalm_modes.service:ModesService",
     settings="hyperpalm_modes.settings:ModesSettings",
-    subscribes=(keys.CAMERA_INFO, keys.GESTURE, keys.HAND_POSE, keys.SAFETY_STATE),
-    publishes=(keys.MODE_STATE, keys.BODY_COMMAND),
+    subscribes=(
+        keys.CAMERA_INFO,
+        keys.GESTURE,
+        keys.HAND_POSE,
+        keys.SAFETY_STATE,
+        keys.PREVIEW_CONFIRM,
+    ),
+    publishes=(keys.MODE_STATE, keys.BODY_COMMAND, keys.PREVIEW),
     serves=(keys.MODES_QUERY,),
     asks=(keys.CLOCK_QUERY,),
 )

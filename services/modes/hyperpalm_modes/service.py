@@ -14,16 +14,19 @@ from typing import ClassVar
 
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
 from hyperpalm_modes.interlock import ClockSample
+from hyperpalm_modes.lookahead import Lookahead, PathJob, PathWorker
 from hyperpalm_modes.mapping import Mapper
 from hyperpalm_modes.pairing import Pairer
 from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.state_machine import State
+from hyperpalm_robot.prediction import BodyPath
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import (
     BodyCommand,
     ClockReply,
+    CommandPreview,
     HealthStatus,
     InputSource,
     ModePhase,
@@ -31,6 +34,7 @@ from hyperpalm_schemas import (
     keys,
     now_ns,
 )
+from hyperpalm_schemas.preview import PATH_POINTS
 
 log = logging.getLogger("hyperpalm.modes")
 
@@ -44,9 +48,17 @@ LIVE_SETTINGS = (
     "turn_slew",
     "confirm_frames",
     "min_quality",
+    "preview",
+    "preview_horizon_s",
+    "lookahead_s",
+    "preview_period_s",
+    "preview_still_s",
+    "preview_still_m",
+    "preview_still_rad",
 )
 """What the operator may tune while driving: the mapping (gains, dead zones, limits, slews),
-debouncing and the pose quality needed to drive. Timeouts and the interlock need a restart."""
+debouncing, the pose quality needed to drive and the command preview. Timeouts and the
+interlock need a restart."""
 """SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
 a short burst per frame on the path from camera to joints, last before the robot."""
 
@@ -60,10 +72,15 @@ class ModesService(Service):
     live_settings: ClassVar[tuple[str, ...]] = LIVE_SETTINGS
 
     def __init__(
-        self, bus: Bus, settings: ModesSettings | None = None, probe_clock: bool = True
+        self,
+        bus: Bus,
+        settings: ModesSettings | None = None,
+        probe_clock: bool = True,
+        preview_thread: bool = True,
     ) -> None:
         """``probe_clock``: measure the clock offset to the robot on a thread (off in unit
-        tests, which call ``probe_clock_once``)."""
+        tests, which call ``probe_clock_once``). ``preview_thread``: predict the body path on
+        a thread (off in unit tests: the tick predicts, and publishes at once)."""
         super().__init__(bus)
         s = self.s = settings or ModesSettings()
         self.settings = s
@@ -73,6 +90,11 @@ class ModesService(Service):
         self._poses = bus.events(keys.HAND_POSE, maxlen=64)
         # Every state in order: a short interruption (a ramp) must not hide behind a later one.
         self._robot = bus.events(keys.SAFETY_STATE, maxlen=64, wake=False)
+        self._confirms = bus.events(keys.PREVIEW_CONFIRM, maxlen=8)
+        self.lookahead = Lookahead()
+        self._next_preview_ns = 0
+        self._was_holding = False
+        self._worker = PathWorker(self._publish_preview) if preview_thread else None
         self._camera = bus.latest(keys.CAMERA_INFO, wake=False)
         self._input_source = InputSource.UNKNOWN
         self._clock_lock = threading.Lock()
@@ -116,6 +138,8 @@ class ModesService(Service):
 
     def close(self) -> None:
         self._stop.set()
+        if self._worker is not None:
+            self._worker.close()
 
     def apply_settings(self, new: HyperpalmSettings) -> None:
         """The mapping and debouncing take the new settings at once; a drive in progress goes
@@ -125,6 +149,7 @@ class ModesService(Service):
         self.clutch.s = new
         self.clutch.mapper = Mapper(new)
         self.clutch.debounce.confirm_frames = new.confirm_frames
+        self.clutch.gate.s = new
 
     # --- the loop --------------------------------------------------------------------
     def tick(self, now_ns: int) -> None:
@@ -139,7 +164,10 @@ class ModesService(Service):
         if info is not None:
             self._input_source = info.input_source
         for state in self._robot.drain():
-            self._publish(clutch.robot(now_ns, state), now_ns)
+            ready_again = clutch.robot(now_ns, state)
+            if ready_again is not None:
+                self.lookahead.reset()  # the gait stands up from neutral
+            self._publish(ready_again, now_ns)
         for g in self._gestures.drain():
             self.pairer.add_gesture(g)
             self._last_input_ns = now_ns
@@ -148,6 +176,13 @@ class ModesService(Service):
             self.pairer.add_pose(p)
         for frame in self.pairer.ready(now_ns):
             self._publish(clutch.frame(frame, now_ns), now_ns)
+        for confirm in self._confirms.drain():
+            why = clutch.confirm(confirm)
+            src = confirm.header.source
+            if why:
+                log.info("preview confirm from %s not taken: %s", src, why)
+            else:
+                log.info("preview of engagement %d confirmed by %s", confirm.engagement, src)
         out = clutch.tick(now_ns, dt)
         if (
             out is None
@@ -156,6 +191,8 @@ class ModesService(Service):
         ):
             out = clutch.hold()
         self._publish(out, now_ns)
+        self.lookahead.follow(clutch.commanded, dt)
+        self._preview(now_ns)
         blocked = clutch.interlock.blocked(now_ns) or clutch.refused
         if now_ns >= self._next_state_ns or blocked != self._blocked or clutch.changed:
             self._blocked = blocked
@@ -180,6 +217,51 @@ class ModesService(Service):
             self._next_hold_ns = now_ns + int(self.s.hold_period_s * 1e9)
         if self.clutch.changed:  # a transition: its state goes out at once
             self._publish_state(now_ns)
+
+    def _preview(self, now_ns: int) -> None:
+        """The predicted body path while driving or held: the would-be command's over
+        ``preview_horizon_s`` while held, the live one's over ``lookahead_s`` (0: none);
+        at once when the hold begins or ends, else every ``preview_period_s``."""
+        c, s = self.clutch, self.s
+        active = c.state.phase is ModePhase.ACTIVE
+        holding = c.gate.holding and active
+        changed = holding != self._was_holding
+        self._was_holding = holding
+        horizon = s.preview_horizon_s if holding else s.lookahead_s
+        if not active or horizon <= 0.0 or (now_ns < self._next_preview_ns and not changed):
+            return
+        self._next_preview_ns = now_ns + int(s.preview_period_s * 1e9)
+        dt = max(s.preview_dt_s, horizon / (PATH_POINTS - 1))
+        t = c.target
+        info = {
+            "preview": c.gate.previewing,
+            "holding": holding,
+            "engagement": c.gate.engagement,
+            "still_s": round(c.gate.still_s, 3),
+            "confirm_still_s": s.preview_still_s,
+            "vx_mps": t.vx_mps,
+            "vy_mps": t.vy_mps,
+            "yaw_rate_rps": t.yaw_rate_rps,
+            "pose": (t.x_m, t.y_m, t.z_m, t.roll_rad, t.pitch_rad, t.yaw_rad),
+        }
+        job = self.lookahead.job(c.mapper_in_use, c.commanded, t, horizon, dt, info)
+        if self._worker is not None:
+            self._worker.submit(job)
+        else:
+            self._publish_preview(job, job.run())
+
+    def _publish_preview(self, job: PathJob, path: BodyPath) -> None:
+        self.bus.publish(
+            keys.PREVIEW,
+            CommandPreview(
+                header=self.header(),
+                dt_s=job.dt,
+                positions_m=[(float(x), float(y), float(z)) for x, y, z in path.position],
+                rpy_rad=[(float(r), float(p), float(y)) for r, p, y in path.rpy],
+                joints_end_rad=[float(q) for q in path.joints_end],
+                **job.info,
+            ),
+        )
 
     def _mode_state(self) -> ModeState:
         c = self.clutch

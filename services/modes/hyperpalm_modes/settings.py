@@ -90,6 +90,37 @@ class ModesSettings(HyperpalmSettings):
     turn_max: float = Field(default=1.0, ge=0.0, le=2.0)
     turn_slew: float = Field(default=3.0, gt=0.0, description="rad/s²")
 
+    # --- the command preview: a ghost of where the command takes the robot ------------------
+    preview: bool = Field(
+        default=False,
+        description="hold each engagement's command until the operator confirms it (the "
+        "console's button, or Open held still); read when an Open engages",
+    )
+    preview_horizon_s: float = Field(
+        default=1.5, ge=0.2, le=3.0, description="how far ahead a held command is predicted"
+    )
+    lookahead_s: float = Field(
+        default=1.0,
+        ge=0.0,
+        le=3.0,
+        description="how far ahead a live command is predicted (0: none)",
+    )
+    preview_period_s: float = Field(
+        default=0.2, ge=0.05, le=2.0, description="how often the predicted path is published"
+    )
+    preview_dt_s: float = Field(
+        default=0.05, ge=0.01, le=0.1, description="spacing of the predicted path's samples"
+    )
+    preview_still_s: float = Field(
+        default=0.5, gt=0.0, le=5.0, description="Open held still this long confirms"
+    )
+    preview_still_m: float = Field(
+        default=0.015, gt=0.0, le=0.1, description="'still': the hand stays within this of rest"
+    )
+    preview_still_rad: float = Field(
+        default=0.1, gt=0.0, le=0.5, description="'still': and turns no more than this"
+    )
+
     # --- no depth (a webcam): poses from landmarks alone drive with these changes -----------
     no_depth: bool = Field(
         default=True, description="drive on poses without depth, with the no-depth gains below"

@@ -88,7 +88,7 @@ class Rig:
     def make(cls, **overrides: Any) -> Rig:
         s = ModesSettings(**overrides)
         bus = MemoryBus("hp1")
-        rig = cls(s, bus, ModesService(bus, s, probe_clock=False))
+        rig = cls(s, bus, ModesService(bus, s, probe_clock=False, preview_thread=False))
         rig.tick()
         rig.take()
         return rig

@@ -29,8 +29,9 @@ ALL_MESSAGES = (
     "liveliness_query",
     "declare_liveliness_subscriber",
 )
-CONTROL_TOPICS = (keys.BODY_COMMAND, keys.JOINT_TARGETS, keys.ESTOP_RESET)
-"""Streams/events that move or re-arm the robot; only the operator identity may publish them."""
+CONTROL_TOPICS = (keys.BODY_COMMAND, keys.JOINT_TARGETS, keys.ESTOP_RESET, keys.PREVIEW_CONFIRM)
+"""Streams/events that move or re-arm the robot (a preview confirm releases a held command);
+only the operator identity may publish them."""
 
 
 @dataclass(frozen=True)
