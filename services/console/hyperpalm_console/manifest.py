@@ -16,6 +16,7 @@ MANIFEST = ServiceManifest(
         keys.ENROL,
         keys.HAND_POSE,
         keys.MODE_STATE,
+        keys.PREVIEW,
         keys.BODY_COMMAND,
         keys.JOINT_TARGETS,
         keys.JOINT_STATES,
@@ -24,6 +25,6 @@ MANIFEST = ServiceManifest(
         keys.SAFETY_STATE,
         keys.HEALTH,
     ),
-    publishes=(keys.ESTOP, keys.ESTOP_RESET),
+    publishes=(keys.ESTOP, keys.ESTOP_RESET, keys.PREVIEW_CONFIRM),
     fake={"port": 0},
 )

@@ -21,12 +21,14 @@ from hyperpalm_console.latency import LatencyBoard, RateMeter
 from hyperpalm_console.legs import legs_view
 from hyperpalm_console.overlay import OverlayPairer
 from hyperpalm_console.params_panel import ParamPanel
+from hyperpalm_console.preview_view import preview_view
 from hyperpalm_console.server import ConsoleServer, pack_frame
 from hyperpalm_console.settings import ConsoleSettings
 from hyperpalm_console.video import FrameGate
 from hyperpalm_runtime import Bus, Latest, RuntimeSettings, Service, run_service
 from hyperpalm_schemas import (
     ColorFrame,
+    CommandPreview,
     EStop,
     EStopReset,
     Header,
@@ -34,6 +36,7 @@ from hyperpalm_schemas import (
     JointStates,
     JointTargets,
     Message,
+    PreviewConfirm,
     keys,
 )
 from hyperpalm_schemas.keys import Topic
@@ -91,6 +94,9 @@ class ConsoleService(Service):
         self.last_frames: dict[str, bytes] = {}
         self.estops_sent = 0
         self.resets_sent = 0
+        self.confirms_sent = 0
+        self.preview_in = bus.latest(keys.PREVIEW, wake=False)
+        self.preview: CommandPreview | None = None
         self._next_state_ns = 0
         self._alive_lock = threading.Lock()
         self._alive: set[str] | None = None
@@ -132,6 +138,9 @@ class ConsoleService(Service):
             if msg is not None:
                 self.current[field] = msg
                 self.latency.add(SHOWN[field].name, msg.header)
+        shown = self.preview_in.take()
+        if shown is not None:
+            self.preview = shown
         for health in self.health_in.drain():
             self.services.add(health)
         with self._alive_lock:
@@ -198,6 +207,11 @@ class ConsoleService(Service):
         legs = legs_view(joints.positions_rad) if isinstance(joints, JointStates) else None
         if legs is not None and isinstance(targets, JointTargets):
             legs["target_chains"] = legs_view(targets.positions_rad)["chains"]
+        shown = self.preview
+        preview = None
+        if shown is not None and now_ns - shown.header.stamp_ns <= stale * 1e9:
+            preview = preview_view(shown)
+            preview["age_ms"] = round((now_ns - shown.header.stamp_ns) / 1e6, 1)
         return {
             "type": "state",
             "robot": self.bus.robot,
@@ -206,6 +220,7 @@ class ConsoleService(Service):
             "values": values,
             "ages_ms": ages,
             "legs": legs,
+            "preview": preview,
             "frames": self.frame_info,
             "latency": self.latency.report(now_ns, stale),
             "rates_hz": self.rates.update(now_ns, self._counts()),
@@ -214,6 +229,7 @@ class ConsoleService(Service):
             "console": {
                 "estops_sent": self.estops_sent,
                 "resets_sent": self.resets_sent,
+                "confirms_sent": self.confirms_sent,
                 "clients": self.server.clients if self.server else 0,
             },
         }
@@ -254,6 +270,20 @@ class ConsoleService(Service):
             self.resets_sent += 1
             log.warning("e-stop reset of latch %r sent from the console: %s", latch_id, reason)
             return {"ok": True}
+        if kind == "preview_confirm":
+            engagement = cmd.get("engagement")
+            if isinstance(engagement, bool) or not isinstance(engagement, int) or engagement < 0:
+                return {"ok": False, "error": "engagement must be the previewed one's number"}
+            confirm = PreviewConfirm(header=self.header(), confirm=True, engagement=engagement)
+            self.bus.publish(keys.PREVIEW_CONFIRM, confirm)
+            self.confirms_sent += 1
+            log.info("preview of engagement %d confirmed from the console", engagement)
+            return {"ok": True}
+        if kind == "preview_set":
+            on = cmd.get("on")
+            if not isinstance(on, bool):
+                return {"ok": False, "error": "on must be true or false"}
+            return self.params.submit_set("modes", "preview", on)
         if kind == "param_set":
             return self.params.submit_set(cmd.get("service"), cmd.get("name"), cmd.get("value"))
         if kind == "param_save":

@@ -18,14 +18,27 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from hyperpalm_console.testing import frame_messages, health, safety
+from hyperpalm_robot.kinematics import standing_angles
+from hyperpalm_robot.prediction import BodyPredictor
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.params import ParamClient
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
-from hyperpalm_schemas import HealthStatus, ModeState, SafetyState, keys, now_ns
+from hyperpalm_schemas import (
+    CommandPreview,
+    Header,
+    HealthStatus,
+    JointStates,
+    ModeState,
+    PreviewConfirm,
+    SafetyState,
+    keys,
+    now_ns,
+)
 
 pytestmark = pytest.mark.integration
 sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright (test extra)")
@@ -437,3 +450,85 @@ def test_params_panel_sets_a_running_service_and_saves_the_config(
     status_says(page, f"modes saved to {config}")
     saved = tomllib.loads(config.read_text())["modes"]
     assert saved["vx_gain"] == 3.5 and saved["vx_max"] == 0.3 and saved["vy_gain"] == 2.0
+
+
+# --- the command preview ---------------------------------------------------------------
+
+
+PREVIEW_PATH = BodyPredictor().predict(np.array([0.2, 0.0, 0.5]), np.zeros(6), 1.5, 0.05)
+"""A walk and turn predicted by the gait's code, as modes would send it."""
+
+
+def preview_stages(engagement: int) -> list[tuple[Any, Any, dict[str, str]]]:
+    """A held preview as modes publishes it, and joint states for the legs view it is drawn in,
+    freshly stamped."""
+    path = PREVIEW_PATH
+    stand = [float(q) for q in standing_angles()]
+    preview = CommandPreview(
+        header=Header.make("modes", 1),
+        preview=True,
+        holding=True,
+        engagement=engagement,
+        still_s=0.2,
+        vx_mps=0.2,
+        yaw_rate_rps=0.5,
+        dt_s=0.05,
+        positions_m=[(float(x), float(y), float(z)) for x, y, z in path.position],
+        rpy_rad=[(float(r), float(p), float(y)) for r, p, y in path.rpy],
+        joints_end_rad=[float(q) for q in path.joints_end],
+    )
+    joints = JointStates(
+        header=Header.make("servo_bridge", 1),
+        positions_rad=stand,
+        velocities_rps=[0.0] * 12,
+        efforts_nm=[0.0] * 12,
+        torque_enabled=True,
+    )
+    return [(keys.PREVIEW, preview, {}), (keys.JOINT_STATES, joints, {})]
+
+
+@pytest.mark.skipif(not HAVE_MODES, reason="hyperpalm_modes is not installed")
+def test_preview_toggle_ghost_path_and_confirm(
+    stack: tuple[str, str, str, Path], browser: Any
+) -> None:
+    """The toggle switches the running modes service's preview on; a held preview is drawn as
+    a path and a ghost robot; Confirm sends a confirm naming the engagement shown."""
+    endpoint, robot, url, _config = stack
+    page = open_page(browser, url)
+    page.wait_for_selector("#preview-toggle:not([disabled])", timeout=60_000)
+    assert not page.is_checked("#preview-toggle")
+    assert page.is_disabled("#preview-confirm")
+    page.check("#preview-toggle")
+    with ZenohBus(peer_settings(endpoint, robot)) as bus:
+        client = ParamClient(bus)
+
+        def switched_on() -> bool:
+            reply = client.get("modes", "preview", timeout_s=5)
+            return reply is not None and reply.values_json == {"preview": "true"}
+
+        assert wait_for(switched_on, 30.0), "the toggle did not switch modes' preview on"
+        confirms = bus.events(keys.PREVIEW_CONFIRM)
+        drawn = "document.getElementById('legs').dataset.ghost === '4'"
+        publish_until(bus, page, lambda: preview_stages(7), drawn)
+        assert page.get_attribute("#legs", "data-preview-points") == "31"
+        assert page.get_attribute("#preview-status", "data-holding") == "true"
+        assert "engagement 7" in page.text_content("#preview-status")
+        stop = threading.Event()
+
+        def keep_publishing() -> None:  # modes repeats its preview while it holds
+            while not stop.wait(0.2):
+                for topic, msg, params in preview_stages(7):
+                    bus.publish(topic, msg, **params)
+
+        repeater = threading.Thread(target=keep_publishing, daemon=True)
+        repeater.start()
+        try:
+            ARTIFACTS.mkdir(parents=True, exist_ok=True)
+            page.locator("main").screenshot(path=str(ARTIFACTS / "console-preview.png"))
+            page.click("#preview-confirm", timeout=30_000)
+            got: list[PreviewConfirm] = []
+            assert wait_for(lambda: bool(got.extend(confirms.drain()) or got), 10.0)
+            assert got[0].confirm and got[0].engagement == 7
+        finally:
+            stop.set()
+            repeater.join(5)

@@ -198,6 +198,7 @@ function render() {
   staleClass("body-cmd", "body_command");
 
   renderSafety(v.safety);
+  renderPreview(state.preview, state.params);
   drawLegs();
   renderJoints(v.joint_states);
   renderLatency(state.latency);
@@ -217,6 +218,39 @@ function renderControl(m, services) {
   badge.dataset.blocked = String(why.length > 0);
   setText("control-badge", why.join(" · "));
   $("mode-panel").classList.toggle("unsafe", why.length > 0);
+}
+
+// The command preview: what the command in hand would do, and whether the robot waits for it.
+function renderPreview(pv, params) {
+  const modes = params && params.services && params.services.modes;
+  const toggle = $("preview-toggle");
+  const on = modes ? (modes.preview === true || modes.preview === "true") : null;
+  toggle.disabled = on === null;
+  if (on !== null && document.activeElement !== toggle) toggle.checked = on;
+  const status = $("preview-status");
+  const holding = !!(pv && pv.holding);
+  status.dataset.holding = String(holding);
+  status.className = `big ${holding ? "holding" : ""}`;
+  setText("preview-status", !pv ? (on ? "on: the next engagement waits" : "–")
+    : holding ? `HELD: engagement ${pv.engagement} waits for a confirm` : `live: ${fmt(pv.horizon_s, 1)} s ahead`);
+  setText("preview-age", pv ? `${fmt(pv.age_ms, 0)} ms old` : "");
+  $("preview-still-bar").style.width = holding ? `${Math.min(1, pv.still_s / pv.confirm_still_s) * 100}%` : "0";
+  const button = $("preview-confirm");
+  button.disabled = !holding;
+  button.dataset.engagement = holding ? String(pv.engagement) : "";
+  const c = pv && pv.command;
+  kvTable("preview-cmd", c ? [
+    ["vx, vy (m/s)", `${fmt(c.vx_mps, 3)}, ${fmt(c.vy_mps, 3)}`],
+    ["yaw rate (rad/s)", fmt(c.yaw_rate_rps, 3)],
+    ["z (m), roll, pitch, yaw (°)", `${fmt(c.pose[2], 3)}, ${c.pose.slice(3).map((a) => fmt(deg(a), 1)).join(", ")}`],
+    ["ends at (m)", pv.path[pv.path.length - 1].map((a) => fmt(a, 2)).join(", ")],
+  ] : []);
+}
+
+function confirmPreview() {
+  const engagement = $("preview-confirm").dataset.engagement;
+  if (engagement === "" || engagement === undefined) return;
+  send({ type: "preview_confirm", engagement: Number(engagement) });
 }
 
 function renderSafety(s) {
@@ -275,7 +309,10 @@ function drawLegs() {
   const b = state.values.body_state;
   tilt = b ? [Math.cos(b.euler_deg[0] * Math.PI / 180), Math.sin(b.euler_deg[0] * Math.PI / 180),
     Math.cos(b.euler_deg[1] * Math.PI / 180), Math.sin(b.euler_deg[1] * Math.PI / 180)] : null;
-  const scale = Math.min(w, h) / 0.45;
+  const pv = state.preview;
+  // Zoom out to keep the predicted path in view (about 0.3 m a second at full speed).
+  const reach = pv ? Math.max(...pv.path.map((p) => Math.hypot(p[0], p[1]))) : 0;
+  const scale = Math.min(w, h) / Math.max(0.45, 2 * reach + 0.35);
   const [bx, by, bz] = legs.body_size_m.map((d) => d / 2);
   const corners = [];
   for (const sx of [-1, 1]) for (const sy of [-1, 1]) for (const sz of [-1, 1]) corners.push([sx * bx, sy * by, sz * bz]);
@@ -309,6 +346,34 @@ function drawLegs() {
     for (const q of pts) { ctx.beginPath(); ctx.arc(...q, 2.5, 0, 2 * Math.PI); ctx.fill(); }
   }
   canvas.dataset.legs = String(Object.keys(legs.chains).length);
+  drawPreview(ctx, pv, w, h, scale);
+}
+
+// The predicted body path (level, from the body now) and a ghost robot at its end.
+function drawPreview(ctx, pv, w, h, scale) {
+  const canvas = $("legs");
+  canvas.dataset.previewPoints = "0";
+  canvas.dataset.ghost = "0";
+  if (!pv) return;
+  const colour = pv.holding ? "#f0883e" : "#39c5cf";
+  const at = (p) => project(p, w, h, scale, true);
+  ctx.strokeStyle = colour; ctx.lineWidth = 2.5; ctx.setLineDash(pv.holding ? [6, 4] : []);
+  ctx.beginPath(); ctx.moveTo(...at(pv.path[0]));
+  for (const p of pv.path.slice(1)) ctx.lineTo(...at(p));
+  ctx.stroke(); ctx.setLineDash([]);
+  ctx.globalAlpha = 0.55; ctx.lineWidth = 1.5;
+  const edges = [[0,1],[2,3],[4,5],[6,7],[0,2],[1,3],[4,6],[5,7],[0,4],[1,5],[2,6],[3,7]];
+  ctx.beginPath();
+  for (const [a, b] of edges) { ctx.moveTo(...at(pv.ghost_box[a])); ctx.lineTo(...at(pv.ghost_box[b])); }
+  ctx.stroke();
+  ctx.lineWidth = 3;
+  for (const chain of Object.values(pv.ghost_chains)) {
+    ctx.beginPath(); ctx.moveTo(...at(chain[0])); for (const q of chain.slice(1)) ctx.lineTo(...at(q)); ctx.stroke();
+  }
+  ctx.globalAlpha = 1;
+  canvas.dataset.previewPoints = String(pv.path.length);
+  canvas.dataset.ghost = String(Object.keys(pv.ghost_chains).length);
+  canvas.dataset.holding = String(pv.holding);
 }
 
 function renderLatency(lat) {
@@ -414,8 +479,13 @@ $("reset-confirm").addEventListener("click", () => {
   $("reset-dialog").hidden = true;
   send({ type: "reset", confirm: true, latch_id: resetLatch, reason: "operator confirmed reset on the console" });
 });
+$("preview-confirm").addEventListener("click", confirmPreview);
+$("preview-toggle").addEventListener("change", () => {
+  send({ type: "preview_set", on: $("preview-toggle").checked });
+});
 document.addEventListener("keydown", (ev) => {
   if (ev.code === "Space" && $("reset-dialog").hidden) { ev.preventDefault(); estop(); }
+  if (ev.code === "Enter" && !$("preview-confirm").disabled && document.activeElement.tagName !== "INPUT") confirmPreview();
   if (ev.code === "Escape") $("reset-dialog").hidden = true;
 });
 
