@@ -527,7 +527,12 @@ def test_preview_toggle_ghost_path_and_confirm(
             page.locator("main").screenshot(path=str(ARTIFACTS / "console-preview.png"))
             page.click("#preview-confirm", timeout=30_000)
             got: list[PreviewConfirm] = []
-            assert wait_for(lambda: bool(got.extend(confirms.drain()) or got), 10.0)
+
+            def confirmed() -> bool:
+                got.extend(confirms.drain())
+                return bool(got)
+
+            assert wait_for(confirmed, 10.0), "CONFIRM sent no PreviewConfirm"
             assert got[0].confirm and got[0].engagement == 7
         finally:
             stop.set()

@@ -346,11 +346,11 @@ function drawLegs() {
     for (const q of pts) { ctx.beginPath(); ctx.arc(...q, 2.5, 0, 2 * Math.PI); ctx.fill(); }
   }
   canvas.dataset.legs = String(Object.keys(legs.chains).length);
-  drawPreview(ctx, pv, w, h, scale);
+  drawPreview(ctx, pv, w, h, scale, floor);
 }
 
 // The predicted body path (level, from the body now) and a ghost robot at its end.
-function drawPreview(ctx, pv, w, h, scale) {
+function drawPreview(ctx, pv, w, h, scale, floor) {
   const canvas = $("legs");
   canvas.dataset.previewPoints = "0";
   canvas.dataset.ghost = "0";
@@ -361,6 +361,16 @@ function drawPreview(ctx, pv, w, h, scale) {
   ctx.beginPath(); ctx.moveTo(...at(pv.path[0]));
   for (const p of pv.path.slice(1)) ctx.lineTo(...at(p));
   ctx.stroke(); ctx.setLineDash([]);
+  // Its track on the floor, with a dot every half second, for depth.
+  ctx.globalAlpha = 0.35; ctx.lineWidth = 4;
+  ctx.beginPath(); ctx.moveTo(...at([pv.path[0][0], pv.path[0][1], floor]));
+  for (const p of pv.path.slice(1)) ctx.lineTo(...at([p[0], p[1], floor]));
+  ctx.stroke();
+  ctx.fillStyle = colour; ctx.globalAlpha = 0.9;
+  const every = Math.max(1, Math.round(0.5 / (pv.horizon_s / (pv.path.length - 1))));
+  for (let i = every; i < pv.path.length; i += every) {
+    ctx.beginPath(); ctx.arc(...at([pv.path[i][0], pv.path[i][1], floor]), 3, 0, 2 * Math.PI); ctx.fill();
+  }
   ctx.globalAlpha = 0.55; ctx.lineWidth = 1.5;
   const edges = [[0,1],[2,3],[4,5],[6,7],[0,2],[1,3],[4,6],[5,7],[0,4],[1,5],[2,6],[3,7]];
   ctx.beginPath();
