@@ -48,6 +48,12 @@ class BodyPredictor:
         self._fresh.balance = None
         self.shadow = copy.deepcopy(self._fresh)
 
+    def snapshot(self) -> GaitController:
+        """A copy of the shadow to run forward (the robot description and trot parameters,
+        immutable, are shared: copying them was two thirds of the cost)."""
+        c = self.shadow
+        return copy.deepcopy(c, {id(c.robot): c.robot, id(c.gait.params): c.gait.params})
+
     def reset(self) -> None:
         """The robot stands again from neutral (started, or ready after an interruption)."""
         self.shadow = copy.deepcopy(self._fresh)
@@ -63,7 +69,7 @@ class BodyPredictor:
         self, velocity: np.ndarray, pose: np.ndarray, horizon_s: float = 1.5, dt: float = 0.05
     ) -> BodyPath:
         """``predict_from`` a copy of the shadow: the shadow stays as it was."""
-        return predict_from(copy.deepcopy(self.shadow), velocity, pose, horizon_s, dt, self.robot)
+        return predict_from(self.snapshot(), velocity, pose, horizon_s, dt, self.robot)
 
 
 def predict_from(

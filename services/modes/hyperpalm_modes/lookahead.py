@@ -3,13 +3,12 @@ own code (``hyperpalm_robot.prediction``), from a shadow of the gait kept in ste
 commands modes sends.
 
 A prediction costs some 20-30 gait steps (5-35 ms on a loaded 2-core machine), so the tick only
-takes a ``PathJob`` (a copy of the shadow and the command's slew, ~1 ms) and a worker thread
+takes a ``PathJob`` (a copy of the shadow, under 1 ms) and a worker thread
 runs it: the tick, which carries every Close, never waits for a prediction.
 """
 
 from __future__ import annotations
 
-import copy
 import logging
 import threading
 from collections.abc import Callable
@@ -35,18 +34,25 @@ def _vectors(m: Motion) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class PathJob:
-    """A prediction to run: the shadow as it was, the command's steps, and what to publish
-    with the path (``info``)."""
+    """A prediction to run: the shadow as it was, modes' slew from the command now to the
+    target, and what to publish with the path (``info``)."""
 
     shadow: GaitController
-    velocities: np.ndarray
-    poses: np.ndarray
+    mapper: Mapper
+    start: Motion
+    target: Motion
     horizon_s: float
     dt: float
     info: dict[str, Any]
 
     def run(self) -> BodyPath:
-        return predict_from(self.shadow, self.velocities, self.poses, self.horizon_s, self.dt)
+        n = max(1, round(self.horizon_s / self.dt))
+        velocities, poses = np.zeros((n, 3)), np.zeros((n, 6))
+        m = self.start
+        for k in range(n):
+            m = self.mapper.slew(m, self.target, self.dt)
+            velocities[k], poses[k] = _vectors(m)
+        return predict_from(self.shadow, velocities, poses, self.horizon_s, self.dt)
 
 
 class Lookahead:
@@ -78,15 +84,10 @@ class Lookahead:
         dt: float,
         info: dict[str, Any],
     ) -> PathJob:
-        """The body from now if modes slews from ``start`` to ``target`` and the gait obeys."""
-        n = max(1, round(horizon_s / dt))
-        velocities, poses = np.zeros((n, 3)), np.zeros((n, 6))
-        m = start
-        for k in range(n):
-            m = mapper.slew(m, target, dt)
-            velocities[k], poses[k] = _vectors(m)
-        shadow = copy.deepcopy(self.predictor.shadow)
-        return PathJob(shadow, velocities, poses, horizon_s, dt, info)
+        """The body from now if modes slews from ``start`` to ``target`` and the gait obeys:
+        only a copy of the shadow here (under a millisecond); ``run`` does the rest."""
+        shadow = self.predictor.snapshot()
+        return PathJob(shadow, mapper, start, target, horizon_s, dt, info)
 
 
 class PathWorker:
