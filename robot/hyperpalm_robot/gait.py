@@ -13,9 +13,9 @@ from typing import TypeVar
 
 import numpy as np
 
-from hyperpalm_gait.small_arrays import clip, finite_or_zero, peak
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.kinematics import nominal_feet
+from hyperpalm_robot.small_arrays import clip, finite_or_zero, peak
 
 T = TypeVar("T", float, np.ndarray)
 PAIR_OFFSET = np.array([0.0, 0.5, 0.5, 0.0])

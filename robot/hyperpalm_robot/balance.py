@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hyperpalm_gait.small_arrays import clip, clip_scalar, nan_to_zero, peak
+from hyperpalm_robot.small_arrays import clip, clip_scalar, nan_to_zero, peak
 from hyperpalm_schemas.rotations import planar_rotation
 
 
