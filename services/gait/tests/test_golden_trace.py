@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hyperpalm_gait.balance import Balance, Measured
-from hyperpalm_gait.controller import GaitController
+from hyperpalm_robot.balance import Balance, Measured
+from hyperpalm_robot.gait_controller import GaitController
 from hyperpalm_robot.kinematics import standing_angles
 
 TRACE = Path(__file__).with_name("data") / "gait_golden_trace.npz"
