@@ -87,7 +87,7 @@ def test_a_missing_config_file_is_an_error(tmp_path: Path) -> None:
         (
             "hyperpalm_servo_bridge",
             {"HYPERPALM_SERVO_BRIDGE_DRIVER": "feetec"},
-            "did you mean feetech?",
+            "HYPERPALM_SERVO_BRIDGE_DRIVER=feetec",
         ),
     ],
 )

@@ -11,14 +11,16 @@ from pathlib import Path
 
 import pytest
 
+from hyperpalm_gesture import doctor as gesture_doctor
 from hyperpalm_runtime.clock import ClockSample
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_settings
 from hyperpalm_runtime.zenoh_bus import ZenohBus
+from hyperpalm_servo_bridge import doctor as bridge_doctor
 from hyperpalm_servo_bridge.calibration import default_calibration, save_calibration
 from hyperpalm_servo_bridge.service import ServoBridgeService
 from hyperpalm_servo_bridge.settings import ServoBridgeSettings
-from hyperpalm_tools.doctor import Finding, certs, devices, install, link, robot, system
+from hyperpalm_tools.doctor import Finding, certs, devices, install, link, plugins, system
 from hyperpalm_tools.security.certs import write_cert_set
 from hyperpalm_tools.security.commands import write_link_configs
 
@@ -30,8 +32,8 @@ def clean_env(monkeypatch: pytest.MonkeyPatch) -> None:
             monkeypatch.delenv(name)
 
 
-def statuses(found: list[Finding]) -> list[str]:
-    return [f.status for f in found]
+def statuses(found: list[Finding] | list[tuple[str, str, str]]) -> list[str]:
+    return [f.status if isinstance(f, Finding) else f[0] for f in found]
 
 
 # --- packages, hand model, configuration ---------------------------------------------------
@@ -62,10 +64,15 @@ def test_the_hand_model_must_be_there_and_intact(
 ) -> None:
     missing = tmp_path / "hand.task"
     monkeypatch.setenv("HYPERPALM_GESTURE_TASK_PATH", str(missing))
-    f = install.check_hand_model()
-    assert f.status == "FAIL" and "make hand-model" in f.detail
+    (row,) = gesture_doctor.check()
+    assert row[0] == "FAIL" and "make hand-model" in row[2]
     missing.write_bytes(b"not a zip")
-    assert install.check_hand_model().status == "FAIL"
+    assert statuses(gesture_doctor.check()) == ["FAIL"]
+
+
+def test_services_contribute_their_checks_through_entry_points() -> None:
+    found = plugins.run_plugins("hp1", None)
+    assert {f.check for f in found} >= {"hand model", "calibration"}
 
 
 def test_configuration_mistakes_are_fails_and_stray_tables_warns(
@@ -206,24 +213,24 @@ def test_calibration_against_the_description(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim")
-    assert statuses(robot.check_calibration("hp1")) == ["ok"]  # the sim needs none
+    assert statuses(bridge_doctor.check("hp1")) == ["ok"]  # the sim needs none
     monkeypatch.setenv("HYPERPALM_SERVO_BRIDGE_DRIVER", "feetech")
-    found = robot.check_calibration("hp1")
-    assert statuses(found) == ["FAIL"] and "CALIBRATION_FILE" in found[0].detail
+    found = bridge_doctor.check("hp1")
+    assert statuses(found) == ["FAIL"] and "CALIBRATION_FILE" in found[0][2]
     ticks = tmp_path / "feetech.toml"
     save_calibration(default_calibration("feetech"), ticks)
-    assert statuses(robot.check_calibration("hp1", ticks)) == ["ok"]
-    assert statuses(robot.check_calibration("hp2", ticks)) == ["warn"]  # another robot's file
+    assert statuses(bridge_doctor.check("hp1", ticks)) == ["ok"]
+    assert statuses(bridge_doctor.check("hp2", ticks)) == ["warn"]  # another robot's file
     pwm = tmp_path / "pca9685.toml"
     save_calibration(default_calibration("pca9685"), pwm)
-    found = robot.check_calibration("hp1", pwm)
-    assert any("kind 'pwm', driver feetech needs 'ticks'" in f.detail for f in found)
+    found = bridge_doctor.check("hp1", pwm)
+    assert any("kind 'pwm', driver feetech needs 'ticks'" in f[2] for f in found)
     # a 180° servo with no offsets yet cannot reach the lower legs' sit angle
     monkeypatch.setenv("HYPERPALM_SERVO_BRIDGE_DRIVER", "pca9685")
-    found = robot.check_calibration("hp1", pwm)
-    sit = [f for f in found if f.status == "FAIL"]
-    assert len(sit) == 1 and "the sit pose" in sit[0].detail and "fl_lower" in sit[0].detail
-    assert "fl_hip" not in sit[0].detail
+    found = bridge_doctor.check("hp1", pwm)
+    sit = [f[2] for f in found if f[0] == "FAIL"]
+    assert len(sit) == 1 and "the sit pose" in sit[0] and "fl_lower" in sit[0]
+    assert "fl_hip" not in sit[0]
 
 
 # --- system ------------------------------------------------------------------------------

@@ -22,11 +22,10 @@ def _guard(check: str, run: Callable[[], Finding | list[Finding]]) -> list[Findi
 
 def run_checks(args: argparse.Namespace) -> list[Finding]:
     from hyperpalm_runtime.settings import RuntimeSettings
-    from hyperpalm_tools.doctor import certs, devices, install, link, robot, system
+    from hyperpalm_tools.doctor import certs, devices, install, link, plugins, system
 
     found: list[Finding] = []
     found += _guard("packages", install.check_packages)
-    found += _guard("hand model", install.check_hand_model)
     found += _guard("configuration", install.check_configuration)
     drivers = devices.camera_drivers()
     found += _guard("realsense", lambda: devices.check_realsense(drivers))
@@ -55,7 +54,7 @@ def run_checks(args: argparse.Namespace) -> list[Finding]:
             found += _guard("clock", lambda: link.check_clock(lambda: ZenohBus(settings), limit))
     found += _guard("certificates", lambda: certs.check_certificates(_tls_files(args, settings)))
     robot_name = settings.robot if settings is not None else "hp1"
-    found += _guard("calibration", lambda: robot.check_calibration(robot_name, args.calibration))
+    found += plugins.run_plugins(robot_name, args.calibration)
     found += _guard("realtime", system.check_realtime)
     found += _guard("shared memory", system.check_shared_memory)
     return found

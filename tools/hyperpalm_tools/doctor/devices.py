@@ -5,8 +5,6 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import glob
-import importlib
-import importlib.util
 
 from hyperpalm_tools.doctor import Finding, fail, ok, warn
 
@@ -14,19 +12,19 @@ from hyperpalm_tools.doctor import Finding, fail, ok, warn
 def camera_drivers() -> set[str]:
     """The camera drivers the settings here name explicitly (environment or config file), for
     the operator's and the robot's camera; a default is no promise that a camera is fitted."""
+    from hyperpalm_runtime import manifest
+
     drivers: set[str] = set()
-    for module, cls_name in (
-        ("hyperpalm_camera.settings", "CameraSettings"),
-        ("hyperpalm_robot_camera.settings", "RobotCameraSettings"),
-    ):
-        if importlib.util.find_spec(module.split(".")[0]) is None:
+    for name in ("camera", "robot_camera"):
+        spec = manifest.by_name().get(name)
+        if spec is None:
             continue
         try:
-            settings = getattr(importlib.import_module(module), cls_name)()
+            settings = spec.settings_class()()
         except ValueError:
             continue  # the configuration check names the mistake
         if "driver" in settings.model_fields_set:
-            drivers.add(str(settings.driver))
+            drivers.add(str(settings.model_dump()["driver"]))
     return drivers
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.metadata
-import importlib.util
 import os
 import re
 import tomllib
@@ -76,28 +75,6 @@ def check_packages() -> list[Finding]:
         names = ", ".join(m.name for m in services) or "none"
         found.append(ok("packages", f"{len(dists)} hyperpalm packages; services: {names}"))
     return found
-
-
-def check_hand_model() -> Finding:
-    """The HandLandmarker bundle the gesture service loads (it never downloads one)."""
-    if importlib.util.find_spec("hyperpalm_gesture") is None:
-        return ok("hand model", "not needed here (no gesture service)")
-    from hyperpalm_gesture.model_bundle import BundleError, default_task_path, verify_task
-    from hyperpalm_gesture.settings import GestureSettings
-
-    try:
-        path = GestureSettings().task_path or default_task_path()
-    except ValueError:
-        path = default_task_path()  # the configuration check says what is wrong with it
-    if not path.is_file():
-        return fail(
-            "hand model", f"{path} missing: run `make hand-model` (once, with network access)"
-        )
-    try:
-        verify_task(path)
-    except (BundleError, OSError, ValueError) as exc:
-        return fail("hand model", f"{path}: {exc}; rebuild with `make hand-model`")
-    return ok("hand model", f"{path} ({path.stat().st_size / 1e6:.1f} MB, verified)")
 
 
 def check_configuration(environ: dict[str, str] | None = None) -> list[Finding]:

@@ -88,12 +88,14 @@ def check_routers(settings: RuntimeSettings, timeout_s: float = 1.0) -> tuple[li
 
 
 def max_clock_offset_ms() -> float:
-    try:
-        from hyperpalm_modes.settings import ModesSettings
-    except ImportError:
+    """The modes service's limit, read through its manifest (tools import no service)."""
+    from hyperpalm_runtime import manifest
+
+    modes = manifest.by_name().get("modes")
+    if modes is None:
         return DEFAULT_MAX_OFFSET_MS
     try:
-        return float(ModesSettings().max_clock_offset_ms)
+        return float(modes.settings_class()().model_dump()["max_clock_offset_ms"])
     except ValueError:
         return DEFAULT_MAX_OFFSET_MS
 

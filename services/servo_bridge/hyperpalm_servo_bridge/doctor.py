@@ -1,25 +1,38 @@
-"""The servo calibration file against the robot description: the right kind for the driver,
+"""``hyperpalm doctor``'s check of the servo calibration file (entry point ``hyperpalm.doctor``)
+against the robot description: the right kind for the driver,
 this robot's id, the poses the bridge commands inside each servo's range (else FAIL), and each
 joint's whole range of motion too (else warn: the servo's end clamps it)."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
-from hyperpalm_tools.doctor import Finding, fail, ok, warn
+Row = tuple[str, str, str]
+"""(status: ok / warn / FAIL, check, detail)."""
+
+
+def ok(check: str, detail: str) -> Row:
+    return ("ok", check, detail)
+
+
+def warn(check: str, detail: str) -> Row:
+    return ("warn", check, detail)
+
+
+def fail(check: str, detail: str) -> Row:
+    return ("FAIL", check, detail)
+
 
 KIND_OF_DRIVER = {"pca9685": "pwm", "feetech": "ticks", "dynamixel": "ticks"}
 
 
-def check_calibration(robot: str, path: Path | None = None) -> list[Finding]:
+def check(robot: str = "hp1", calibration: Path | None = None) -> list[Row]:
     """``path`` (or the servo bridge's configured file) checked as the bridge would load it."""
-    if importlib.util.find_spec("hyperpalm_servo_bridge") is None and path is None:
-        return [ok("calibration", "not needed here (no servo bridge)")]
+    path = calibration
     from hyperpalm_runtime.config_errors import ConfigError
     from hyperpalm_schemas import JOINT_NAMES
     from hyperpalm_servo_bridge.calibration import JointCalibration
-    from hyperpalm_servo_bridge.factory import calibration
+    from hyperpalm_servo_bridge.factory import calibration as checked_calibration
     from hyperpalm_servo_bridge.limits import robot_limits, sit_pose, stand_pose
     from hyperpalm_servo_bridge.settings import ServoBridgeSettings
 
@@ -33,11 +46,11 @@ def check_calibration(robot: str, path: Path | None = None) -> list[Finding]:
     if driver not in KIND_OF_DRIVER and settings.calibration_file is None:
         return [ok("calibration", f"driver {driver}: no calibration needed")]
     try:
-        cal = calibration(settings)
+        cal = checked_calibration(settings)
     except ConfigError as exc:
         return [fail("calibration", f"{exc}: write one with the calibration tool")]
     where = settings.calibration_file
-    found: list[Finding] = []
+    found: list[Row] = []
     want = KIND_OF_DRIVER.get(driver)
     if want is not None and cal.kind != want:
         found.append(
