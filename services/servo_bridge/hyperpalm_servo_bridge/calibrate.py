@@ -360,9 +360,11 @@ def add_parsers(sub: Any) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="hyperpalm")
+    """``python -m hyperpalm_servo_bridge.calibrate [options]``: the robot image has no
+    ``hyperpalm`` command, so the same flow runs from the module."""
+    parser = argparse.ArgumentParser(prog="python -m hyperpalm_servo_bridge")
     add_parsers(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
+    args = parser.parse_args(["calibrate", *(sys.argv[1:] if argv is None else argv)])
     return int(args.func(args))
 
 

@@ -38,23 +38,23 @@ def answers_for(per_joint: dict[str, list[str]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-class Stdin(io.StringIO):
-    """Piped answers that end in Ctrl-C after ``lines`` lines."""
+class CtrlC:
+    """A terminal whose operator answers ``lines`` lines, then presses Ctrl-C."""
 
     def __init__(self, text: str, lines: int) -> None:
-        super().__init__(text)
+        self.text = io.StringIO(text)
         self.left = lines
 
-    def readline(self, size: int | None = -1) -> str:
+    def readline(self, size: int = -1) -> str:
         if self.left == 0:
             raise KeyboardInterrupt
         self.left -= 1
-        return super().readline()
+        return self.text.readline(size)
 
 
-def run(monkeypatch: pytest.MonkeyPatch, stdin: io.StringIO, *args: str) -> int:
+def run(monkeypatch: pytest.MonkeyPatch, stdin: io.StringIO | CtrlC, *args: str) -> int:
     monkeypatch.setattr(sys, "stdin", stdin)
-    return main(["calibrate", *FAST, *args])
+    return main([*FAST, *args])
 
 
 def test_flip_and_nudge_are_written_and_pass_the_doctor(
@@ -113,7 +113,7 @@ def test_stopping_midway_leaves_no_file(
     stdin = (
         io.StringIO("\n".join(full.splitlines()[:lines]) + "\n")
         if stop == "eof"
-        else Stdin(full, lines)
+        else CtrlC(full, lines)
     )
     code = run(monkeypatch, stdin, "--out", str(out))
     assert code == (1 if stop == "eof" else 130)
@@ -160,3 +160,13 @@ def test_the_cli_command_reads_piped_stdin(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     rl = load_calibration(out).joints[JOINT_NAMES.index("rl_upper")]
     assert (rl.direction, rl.offset_rad) == (-1, pytest.approx(math.radians(1.0)))
+
+
+def test_a_dry_run_against_the_sim_driver(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("mujoco")
+    out = tmp_path / "robot.toml"
+    monkeypatch.setenv("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim")
+    monkeypatch.setattr(sys, "stdin", io.StringIO(answers_for({"fr_upper": ["n", "-", ""]})))
+    assert main(["--driver", "sim", "--speed", "1", "--move-deg", "2", "--out", str(out)]) == 0
+    fr = load_calibration(out).joints[JOINT_NAMES.index("fr_upper")]
+    assert (fr.direction, fr.offset_rad) == (-1, pytest.approx(math.radians(-1.0)))
