@@ -16,6 +16,7 @@ from hyperpalm_schemas import JOINT_NAMES
 from hyperpalm_servo_bridge.calibrate import main, run_flow
 from hyperpalm_servo_bridge.calibration import default_calibration, load_calibration
 from hyperpalm_servo_bridge.doctor import check
+from hyperpalm_servo_bridge.drivers import pca9685 as pca
 from hyperpalm_servo_bridge.drivers.dry_run import DryRunDriver
 from hyperpalm_servo_bridge.limits import stand_pose
 
@@ -170,3 +171,54 @@ def test_a_dry_run_against_the_sim_driver(tmp_path: Path, monkeypatch: pytest.Mo
     assert main(["--driver", "sim", "--speed", "1", "--move-deg", "2", "--out", str(out)]) == 0
     fr = load_calibration(out).joints[JOINT_NAMES.index("fr_upper")]
     assert (fr.direction, fr.offset_rad) == (-1, pytest.approx(math.radians(-1.0)))
+
+
+class I2CRegisters:
+    """A PCA9685's register file on a fake I2C bus (auto-increment block writes)."""
+
+    def __init__(self) -> None:
+        self.regs = [0] * 256
+        self.regs[pca.MODE1] = 0x11
+
+    def write_byte_data(self, i2c_addr: int, register: int, value: int) -> None:
+        self.regs[register] = value
+
+    def read_byte_data(self, i2c_addr: int, register: int) -> int:
+        return self.regs[register]
+
+    def write_i2c_block_data(self, i2c_addr: int, register: int, data: list[int]) -> None:
+        self.regs[register : register + len(data)] = data
+
+    def close(self) -> None:
+        pass
+
+    def channel(self, ch: int) -> tuple[int, bool]:
+        """(off count, full off) of channel ``ch``."""
+        r = self.regs[pca.LED0_ON_L + 4 * ch : pca.LED0_ON_L + 4 * ch + 4]
+        return r[2] | (r[3] & 0x0F) << 8, bool(r[3] & pca.FULL)
+
+
+def test_a_nudged_zero_reaches_the_pca9685_pulses() -> None:
+    bus = I2CRegisters()
+    cal = default_calibration("pca9685")
+    driver = pca.Pca9685Driver(cal, bus=bus)
+    driver.open()
+    pose = stand_pose()
+    answers = iter(answers_for({"fl_hip": ["y", "10", ""]}).splitlines())
+    done = run_flow(
+        driver,
+        cal,
+        pose,
+        lambda _prompt: next(answers),
+        say=lambda _msg: None,
+        move_rad=math.radians(2.0),
+        speed_rps=1.0,
+        sleep=lambda _s: None,
+    )
+    assert done.joints[0].offset_rad == pytest.approx(math.radians(10.0))
+    hip = JOINT_NAMES.index("fl_hip")
+    want_us = 1500 + 2000 / math.pi * (pose[hip] + math.radians(10.0))
+    period_us = 1e6 / (25e6 / (4096 * 122))
+    off, full_off = bus.channel(cal.joints[hip].servo_id)
+    assert not full_off
+    assert off == round(want_us / period_us * 4096)
