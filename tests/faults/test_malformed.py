@@ -140,11 +140,15 @@ def test_garbage_reorders_and_replays_on_every_key() -> None:
             # Replayed joint targets of the lease holder: rejected as old, never followed.
             holder = safety[-1].lease_holder
             rejected = safety[-1].rejected
+            # The bridge keeps the latest message per commander, so a replay that the live gait
+            # overwrites before the bridge's tick is never even checked (nor followed): keep
+            # replaying, faster than the gait publishes, until one is checked and refused.
             captured = gait_targets[-200]
-            for _ in range(20):
+            deadline = time.monotonic() + 10
+            while safety[-1].rejected <= rejected and time.monotonic() < deadline:
                 bus.put_raw(keys.JOINT_TARGETS.key("hp1"), captured)
-                time.sleep(0.005)
-            assert wait_for(lambda: safety[-1].rejected > rejected, timeout_s=5), safety[-1]
+                time.sleep(0.002)
+            assert safety[-1].rejected > rejected, safety[-1]
             assert safety[-1].lease_holder == holder and not safety[-1].estopped
             assert launcher.dead() == {}, f"services died: {launcher.dead()}"
         finally:
