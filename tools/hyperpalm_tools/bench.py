@@ -15,6 +15,7 @@ import json
 import os
 import platform
 import socket
+import subprocess
 import sys
 import tempfile
 import time
@@ -27,7 +28,7 @@ from hyperpalm_tools import bench_floor
 from hyperpalm_tools import bench_report as br
 from hyperpalm_tools.bench_collect import Collector, Recording
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_tools.launcher import Launcher, by_name, port_open
+from hyperpalm_tools.launcher import Launcher, by_name, installed, port_open
 
 PIPELINE = ("camera", "gesture", "pose", "modes", "gait", "servo_bridge")
 READY_TOPICS = (keys.LANDMARKS.name, keys.JOINT_TARGETS.name, keys.JOINT_STATES.name)
@@ -115,8 +116,49 @@ def proc_cpu_s(pid: int) -> float:
         return float("nan")
 
 
+def tree_cpu_s(root: int) -> float:
+    """User + system CPU seconds of a process and all its live descendants (a browser: its
+    driver, Chromium and the renderers, which Playwright starts in their own process group),
+    from /proc; descendants that exited count once their parent reaps them."""
+    stats: dict[int, tuple[int, float]] = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cpu = sum(int(f) for f in fields[11:15]) / tick  # utime stime cutime cstime
+            stats[int(stat.parent.name)] = (int(fields[1]), cpu)
+        except (OSError, IndexError, ValueError):
+            continue
+    children: dict[int, list[int]] = {}
+    for pid, (ppid, _) in stats.items():
+        children.setdefault(ppid, []).append(pid)
+    total, todo = 0.0, [root]
+    while todo:
+        pid = todo.pop()
+        total += stats.get(pid, (0, 0.0))[1]
+        todo.extend(children.get(pid, []))
+    return total
+
+
+def pinning(one_core: bool) -> dict[str, list[str]]:
+    """``taskset`` prefixes by side for ``--one-core``: the operator side (and the router and
+    console) on CPU 0, the robot side and the bench's own listener on CPU 1 (a stand-in for
+    the Jetson). Empty prefixes without it."""
+    if not one_core:
+        return {"operator": [], "robot": []}
+    if (os.cpu_count() or 1) < 2:
+        raise RuntimeError("--one-core needs a machine with at least 2 CPUs (one per side)")
+    return {"operator": ["taskset", "-c", "0"], "robot": ["taskset", "-c", "1"]}
+
+
 def summarise(
-    rec: Recording, start_ns: int, stop_ns: int, fps: float, extra_cpu: dict[str, float]
+    rec: Recording,
+    start_ns: int,
+    stop_ns: int,
+    fps: float,
+    extra_cpu: dict[str, float],
+    services: tuple[str, ...] = PIPELINE,
+    one_core: bool = False,
 ) -> dict[str, Any]:
     """The report: stages, CPU, frames, backlog, loop jitter, MediaPipe's share and goals."""
     lat = br.frame_latencies(rec)
@@ -130,7 +172,7 @@ def summarise(
     if len(lat[chain]) < br.MIN_FIT_POINTS:
         chain = "camera → gesture"
     back = {**br.backlog(lat[chain], span_s, 1000.0 / fps), "chain": chain}
-    cpu = {name: br.cpu_percent(rec.health.get(name, [])) for name in PIPELINE}
+    cpu = {name: br.cpu_percent(rec.health.get(name, [])) for name in services}
     cpu.update(extra_cpu)
     jitter = {n: br.loop_jitter(rec.health.get(n, []), start_ns) for n in ("gait", "servo_bridge")}
     mp, e2e_d = stages["landmarks (MediaPipe)"], stages["end to end → joint targets"]
@@ -159,6 +201,15 @@ def summarise(
             "pass": _ok(gait_p99 <= br.GOAL_GAIT_JITTER_P99_MS),
         },
     ]
+    if one_core:  # the operator side shares one CPU: bounded, if not fast
+        goals.append(
+            {
+                "goal": "one core for the operator side: end-to-end p99 ≤ 3 frame intervals, "
+                "no backlog",
+                "measured": f"p99 {e2e_p99:.1f} ms ({e2e_p99 / interval_ms:.1f} intervals)",
+                "pass": _ok(e2e_p99 <= 3 * interval_ms) and not back["growing"],
+            }
+        )
     return {
         "duration_s": span_s,
         "fps": fps,
@@ -184,28 +235,48 @@ def run_bench(
     warmup_s: float = 5.0,
     log_path: Path | None = None,
     floor_s: float = 20.0,
+    console: bool = False,
+    one_core: bool = False,
 ) -> dict[str, Any]:
     """Start router + pipeline, record for ``duration_s`` after warm-up, stop, summarise; then
-    measure the transport floor (``bench_floor``) for ``floor_s`` seconds on the same router."""
+    measure the transport floor (``bench_floor``) for ``floor_s`` seconds on the same router.
+    ``console``: the console too, open in headless Chromium for the whole run. ``one_core``:
+    the operator side pinned to one CPU (``pinning``)."""
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
+    prefix = pinning(one_core)
+    console_port = free_port()
     env = {
         "HYPERPALM_ZENOH_CONNECT": json.dumps([endpoint]),
         "HYPERPALM_CAMERA_DRIVER": "demo",
         "HYPERPALM_CAMERA_FPS": str(fps),
         "HYPERPALM_SERVO_BRIDGE_DRIVER": os.environ.get("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim"),
+        "HYPERPALM_CONSOLE_PORT": str(console_port),
         "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
     }
+    extra_services = ("robot_camera", "console") if console else ()
+    known = by_name()
+    names = PIPELINE + tuple(n for n in extra_services if n in known and installed(known[n]))
+    if console and "console" not in names:
+        raise RuntimeError("bench --console needs the console service installed")
     log_path = log_path or Path(tempfile.gettempdir()) / f"hyperpalm-bench-{port}.log"
+    page_out = log_path.with_suffix(".page.json")
+    page_out.unlink(missing_ok=True)
     log = open(log_path, "w")  # noqa: SIM115 - the launcher's pump threads write until stop()
     launcher = Launcher(env, out=log)
     collector: Collector | None = None
+    affinity = os.sched_getaffinity(0)
+    page: dict[str, Any] = {}
     try:
+        if one_core:
+            os.sched_setaffinity(0, {1})  # the listener's threads, made below, inherit it
         router = launcher.start(
-            "router", [sys.executable, "-m", "hyperpalm_tools", "router", "--listen", endpoint]
-        )
+            "router",
+            [*prefix["operator"], sys.executable, "-m", "hyperpalm_tools", "router", "--listen",
+             endpoint],
+        )  # fmt: skip
         _wait(  # a loaded machine can take tens of seconds to start Python + zenoh
             lambda: port_open("127.0.0.1", port) or router.poll() is not None,
             90.0,
@@ -214,8 +285,9 @@ def run_bench(
         if router.poll() is not None:
             raise RuntimeError(f"the router exited with {router.returncode} (log: {log_path})")
         collector = Collector(ZenohBus(RuntimeSettings(zenoh_connect=[endpoint])))
-        for name in PIPELINE:
-            launcher.start_service(by_name()[name])
+        for name in names:
+            spec = by_name()[name]
+            launcher.start(name, [*prefix[spec.side], sys.executable, "-m", spec.module])
         heard = collector
         _wait(
             lambda: set(READY_TOPICS) <= heard.heard() or bool(launcher.dead()),
@@ -224,27 +296,55 @@ def run_bench(
         )
         if launcher.dead():
             raise RuntimeError(f"services exited: {launcher.dead()} (log: {log_path})")
+        browser = None
+        if console:
+            url = f"http://127.0.0.1:{console_port}/"
+            _wait(lambda: port_open("127.0.0.1", console_port), 60.0, "no console page")
+            browser = launcher.start(
+                "browser",
+                [*prefix["operator"], sys.executable, "-m", "hyperpalm_tools.bench_browser", url,
+                 "--out", str(page_out)],
+            )  # fmt: skip
+            _wait(
+                lambda: page_out.exists() or browser.poll() is not None,
+                120.0,
+                "the console page did not go live in Chromium",
+            )
+            if browser.poll() is not None:
+                raise RuntimeError(f"the browser exited with {browser.returncode} ({log_path})")
         time.sleep(warmup_s)
         load_before, times_before = os.getloadavg(), cpu_times()
-        cpu0 = {"router": proc_cpu_s(router.pid), "bench listener": time.process_time()}
+        cpu_of = {"router": lambda: proc_cpu_s(router.pid), "bench listener": time.process_time}
+        if browser is not None:
+            root = browser.pid
+            cpu_of["console browser"] = lambda: tree_cpu_s(root)
+        cpu0 = {k: f() for k, f in cpu_of.items()}
         start_ns = time.time_ns()
         collector.start()
         time.sleep(duration_s)
         rec = collector.stop()
         stop_ns = time.time_ns()
-        cpu1 = {"router": proc_cpu_s(router.pid), "bench listener": time.process_time()}
+        cpu1 = {k: f() for k, f in cpu_of.items()}
         load_after, times_after = os.getloadavg(), cpu_times()
-        dead = launcher.dead()
-        launcher.terminate([n for n in PIPELINE if n in launcher.procs])
+        dead = {n: rc for n, rc in launcher.dead().items() if n != "browser"}
+        if browser is not None:  # SIGTERM to the script alone: it reads the page, then closes
+            browser.terminate()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                browser.wait(30.0)
+            launcher.terminate(["browser"])
+            with contextlib.suppress(OSError, ValueError):
+                page = json.loads(page_out.read_text())
+        launcher.terminate([n for n in names if n in launcher.procs])
         floor = measure_floor(launcher, endpoint, fps, floor_s, warmup_s) if floor_s > 0 else []
     finally:
         if collector is not None:
             collector.close()
         launcher.stop()
         log.close()
+        os.sched_setaffinity(0, affinity)
     wall = (stop_ns - start_ns) / 1e9
     extra = {k: 100.0 * (cpu1[k] - cpu0[k]) / wall for k in cpu0}
-    report = summarise(rec, start_ns, stop_ns, fps, extra)
+    report = summarise(rec, start_ns, stop_ns, fps, extra, names, one_core)
     report["floor"] = {**br.dist(floor), "duration_s": floor_s, "hops": bench_floor.HOPS}
     report["machine"] = {
         **machine(),
@@ -252,6 +352,9 @@ def run_bench(
         "loadavg_after": [round(x, 2) for x in load_after],
         "steal_pct": steal_percent(times_before, times_after),
     }
+    report["mode"] = {"console": console, "one_core": one_core}
+    if console:
+        report["console_page"] = page
     report["started_utc"] = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(start_ns / 1e9))
     report["dead_services"] = dead
     report["log"] = str(log_path)
@@ -293,7 +396,14 @@ def _wait(cond: Any, timeout_s: float, what: str) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    report = run_bench(args.duration, args.fps, args.warmup, floor_s=args.floor)
+    report = run_bench(
+        args.duration,
+        args.fps,
+        args.warmup,
+        floor_s=args.floor,
+        console=args.console,
+        one_core=args.one_core,
+    )
     print(render_text(report))
     if args.json:
         Path(args.json).write_text(json.dumps(json_safe(report), indent=2, default=str) + "\n")
@@ -313,6 +423,17 @@ def add_parser(sub: Any) -> None:
         type=float,
         default=20.0,
         help="seconds of the no-work relay chain measured after the pipeline (0: skip)",
+    )
+    p.add_argument(
+        "--console",
+        action="store_true",
+        help="also run the console, open in headless Chromium for the whole run (as an "
+        "operator has it); needs the console's test extra and Debian's chromium",
+    )
+    p.add_argument(
+        "--one-core",
+        action="store_true",
+        help="pin the operator side (and router, console) to CPU 0 and the robot side to CPU 1",
     )
     p.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the tables as Markdown")

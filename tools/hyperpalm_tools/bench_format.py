@@ -73,7 +73,28 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             )
             for name, j in jit.items()
         ],
+        *_mode(report),
     ]
+
+
+def _mode(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """How the run was set up (console open, one core), if not the plain pipeline."""
+    mode, rows = report.get("mode") or {}, []
+    if mode.get("one_core"):
+        rows.append(("pinning", "operator side, router, console on CPU 0; robot side on CPU 1"))
+    if mode.get("console"):
+        page = report.get("console_page") or {}
+        shown = page.get("fps_shown")
+        rows.append(
+            (
+                "console page",
+                f"open in headless Chromium; shown {shown['hand']:g} hand and "
+                f"{shown['robot']:g} robot frames/s"
+                if shown
+                else "open in headless Chromium; no frame count (the page did not report)",
+            )
+        )
+    return rows
 
 
 def _floor(report: dict[str, Any]) -> list[tuple[str, str]]:

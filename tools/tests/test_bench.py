@@ -4,13 +4,15 @@ relies on, and (integration, slow) a short real run that must report every stage
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import pytest
 
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import HandLandmarks, Header, JointTargets, Message, keys
 from hyperpalm_schemas.samples import topic_examples
-from hyperpalm_tools.bench import preemption_from, steal_percent, summarise
+from hyperpalm_tools.bench import preemption_from, steal_percent, summarise, tree_cpu_s
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_tools.bench_floor import floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
@@ -88,6 +90,39 @@ def test_report_counts_drops_cpu_and_judges_goals() -> None:
     assert "FAIL  all but MediaPipe" in text
 
 
+def test_one_core_adds_a_goal_of_three_frame_intervals_and_no_backlog() -> None:
+    start, stop = 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9
+    steady = summarise(scripted(), start, stop, 30.0, {}, one_core=True)
+    assert steady["goals"][-1]["goal"].startswith("one core")
+    assert steady["goals"][-1]["pass"]  # 29 ms end to end < 3 x 33 ms, steady
+    growing = summarise(scripted(growth_ms=2.0), start, stop, 30.0, {}, one_core=True)
+    assert not growing["goals"][-1]["pass"]  # 2 ms a frame: a backlog and > 100 ms at the end
+    assert len(summarise(scripted(), start, stop, 30.0, {})["goals"]) == 3
+
+
+def test_tree_cpu_counts_a_grandchild_that_the_child_started() -> None:
+    burn = "import time\nwhile time.process_time() < 0.6: pass"
+    parent = subprocess.Popen(
+        [sys.executable, "-c",
+         "import subprocess, sys, time\n"
+         f"p = subprocess.Popen([sys.executable, '-c', {burn!r}])\n"
+         "print(p.pid, flush=True)\n"
+         "p.wait()\n"
+         "print('reaped', flush=True)\n"
+         "time.sleep(60)"],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert parent.stdout is not None
+        grandchild = int(parent.stdout.readline())
+        assert grandchild > 0
+        assert parent.stdout.readline().strip() == "reaped"
+        assert tree_cpu_s(parent.pid) >= 0.55  # the reaped grandchild's CPU, via cutime
+    finally:
+        parent.kill()
+        parent.wait()
+
+
 def test_growing_latency_is_a_backlog() -> None:
     lat = frame_latencies(scripted(growth_ms=1.0))  # a frame interval more every 33 frames
     points = lat["end to end → joint targets"]
@@ -162,6 +197,24 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     assert len(report["goals"]) == 3 and all(isinstance(g["pass"], bool) for g in report["goals"])
     markdown = render_markdown(report)
     assert "end to end → joint targets" in markdown and "transport floor" in markdown
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_bench_with_the_console_keeps_the_page_open_and_counts_its_cpu() -> None:
+    pytest.importorskip("playwright.sync_api", reason="the console's test extra")
+    from hyperpalm_console.browser import chromium_path
+    from hyperpalm_tools.bench import run_bench
+
+    if not chromium_path().is_file():
+        pytest.skip(f"no Chromium at {chromium_path()}")
+    report = run_bench(duration_s=8.0, fps=30.0, warmup_s=2.0, floor_s=0.0, console=True)
+    assert not report["dead_services"], report["log"]
+    cpu = report["cpu_pct_of_one_core"]
+    assert "console" in cpu and cpu["console browser"] > 0.0, cpu  # Chromium did work
+    page = report["console_page"]
+    assert page["frames_shown"]["hand"] > 0, page  # the page was live and got hand frames
+    assert "console page" in render_text(report)
 
 
 def _machine() -> dict[str, object]:

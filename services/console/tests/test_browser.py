@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import importlib.util
 import os
-import shutil
 import subprocess
 import sys
 import threading
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from hyperpalm_console.browser import CHROMIUM_ARGS, chromium_path
 from hyperpalm_console.testing import frame_messages, health, safety
 from hyperpalm_robot.kinematics import standing_angles
 from hyperpalm_robot.prediction import BodyPredictor
@@ -43,11 +43,7 @@ from hyperpalm_schemas import (
 pytestmark = pytest.mark.integration
 sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright (test extra)")
 
-CHROMIUM = os.environ.get("HYPERPALM_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-]  # fmt: skip
+CHROMIUM = str(chromium_path())
 REPO = Path(__file__).resolve().parents[3]
 ARTIFACTS = Path(os.environ.get("HYPERPALM_ARTIFACTS", REPO / "artifacts"))
 HAVE_BRIDGE = importlib.util.find_spec("hyperpalm_servo_bridge.service") is not None
