@@ -218,6 +218,7 @@ def summarise(
         "cpu_pct_of_one_core": cpu,
         "frames": br.frames(rec),
         "backlog": back,
+        "queue_depth": br.queue_depths(rec),
         "loop_jitter": jitter,
         "mediapipe_share": share,
         "goals": goals,

@@ -59,6 +59,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             f"{_f(back['rise_over_run_ms'])} ms, halves' p50 {_f(back['first_half_p50_ms'])} → "
             f"{_f(back['second_half_p50_ms'])} ms: {'GROWING' if back['growing'] else 'steady'}",
         ),
+        *_queues(report),
         (
             "MediaPipe",
             f"mean {_f(share['mediapipe_mean_ms'])} ms = {_f(share['of_frame_interval_pct'], 0)} % "
@@ -74,6 +75,21 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             for name, j in jit.items()
         ],
         *_mode(report),
+    ]
+
+
+def _queues(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """Queue depth per hop: newer frames already on a hop's input when it published."""
+    depths = report.get("queue_depth") or {}
+    return [
+        (
+            f"queue {name}",
+            f"newer inputs waiting p50 {_f(q['p50'], 0)}, p99 {_f(q['p99'], 0)}, "
+            f"max {_f(q['max'], 0)}; halves' means {_f(q['first_half_mean'], 2)} → "
+            f"{_f(q['second_half_mean'], 2)} ({q['n']} outputs)",
+        )
+        for name, q in depths.items()
+        if q["n"]
     ]
 
 

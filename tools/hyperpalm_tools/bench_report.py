@@ -216,3 +216,50 @@ def frames(rec: Recording) -> dict[str, Any]:
         "gesture_latest_overwrites": _count_delta(rec.health.get("gesture", []), r"(\d+) skipped"),
         "camera_grab_overwrites": _count_delta(rec.health.get("camera", []), r"(\d+) dropped"),
     }
+
+
+HOPS: tuple[tuple[str, str, str], ...] = (
+    ("camera → gesture", keys.COLOR.name, keys.LANDMARKS.name),
+    ("landmarks → gesture", keys.LANDMARKS.name, keys.GESTURE.name),
+    ("landmarks → pose", keys.LANDMARKS.name, keys.HAND_POSE.name),
+    ("pose → modes", keys.HAND_POSE.name, keys.BODY_COMMAND.name),
+    ("modes → gait", keys.BODY_COMMAND.name, keys.JOINT_TARGETS.name),
+    ("gait → servo bridge", keys.JOINT_TARGETS.name, keys.JOINT_STATES.name),
+)
+"""Each hop: its name, the key its service reads, the key it writes."""
+
+
+def queue_depth(inputs: list[Seen], outputs: list[Seen]) -> list[tuple[int, int]]:
+    """Per output frame (origin stamp, depth): how many newer frames the hop's input key had
+    already carried when the service published this one. A latest-only hop that keeps up
+    shows 0 (sometimes 1); a FIFO that grows anywhere before the service (a socket buffer, a
+    queue in a callback) shows a depth that climbs over the run."""
+    first_in = first_by_origin(inputs)
+    if not first_in:
+        return []
+    origin = np.array(sorted(first_in), dtype=np.int64)
+    stamp = np.array([first_in[o].stamp_ns for o in origin], dtype=np.int64)
+    out = []
+    for o, s in sorted(first_by_origin(outputs).items()):
+        out.append((o, int(((origin > o) & (stamp <= s.stamp_ns)).sum())))
+    return out
+
+
+def queue_depths(rec: Recording) -> dict[str, dict[str, Any]]:
+    """Every hop's queue depth: p50, p99, max and the first and second halves' means (a
+    growing queue has a larger second half)."""
+    report: dict[str, dict[str, Any]] = {}
+    for name, key_in, key_out in HOPS:
+        depth = [d for _, d in queue_depth(rec.seen.get(key_in, []), rec.seen.get(key_out, []))]
+        half = len(depth) // 2
+        nan = float("nan")
+        d = dist(depth)
+        report[name] = {
+            "n": d["n"],
+            "p50": d["p50"],
+            "p99": d["p99"],
+            "max": d["max"],
+            "first_half_mean": float(np.mean(depth[:half])) if half else nan,
+            "second_half_mean": float(np.mean(depth[half:])) if half else nan,
+        }
+    return report

@@ -16,7 +16,7 @@ from hyperpalm_tools.bench import preemption_from, steal_percent, summarise, tre
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_tools.bench_floor import floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_tools.bench_report import STAGES, backlog, frame_latencies
+from hyperpalm_tools.bench_report import STAGES, backlog, frame_latencies, queue_depths
 
 MS = 1_000_000
 
@@ -121,6 +121,16 @@ def test_tree_cpu_counts_a_grandchild_that_the_child_started() -> None:
     finally:
         parent.kill()
         parent.wait()
+
+
+def test_queue_depth_counts_newer_frames_already_out_and_grows_with_a_backlog() -> None:
+    steady = queue_depths(scripted())["camera → gesture"]
+    assert steady["max"] == 0  # landmarks out 25 ms after capture: the next frame is at 33 ms
+    grow = queue_depths(scripted(growth_ms=2.0))["camera → gesture"]
+    # 2 ms more per frame: the last landmarks come 25 + 118 ms after their capture, when four
+    # newer frames have been captured
+    assert grow["max"] == 4 and grow["second_half_mean"] > grow["first_half_mean"] + 1
+    assert queue_depths(Recording())["modes → gait"]["n"] == 0
 
 
 def test_growing_latency_is_a_backlog() -> None:
