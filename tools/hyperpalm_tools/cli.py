@@ -110,6 +110,7 @@ def cmd_record(args: argparse.Namespace) -> int:
         json_channels=not args.no_json,
         foxglove=not args.no_foxglove,
         preview_hz=args.preview_hz,
+        preview_width=args.preview_width,
         plot_hz=args.plot_hz,
         robot=bus.robot,
     )
@@ -374,7 +375,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_echo)
 
     p = sub.add_parser(
-        "record", help="record keys into an MCAP file (JPEG colour, zstd depth, Foxglove channels)"
+        "record",
+        help="record keys into an MCAP file (JPEG colour, lossless depth, Foxglove channels)",
     )
     p.add_argument("file")
     p.add_argument(
@@ -382,11 +384,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--duration", type=float, default=None)
     p.add_argument("--raw", action="store_true", help="keep every payload exactly as sent")
-    p.add_argument("--jpeg-quality", type=int, default=70, help="raw colour frames as JPEG")
+    p.add_argument("--jpeg-quality", type=int, default=50, help="raw colour frames as JPEG")
     p.add_argument(
         "--depth-hz", type=float, default=0.5, help="depth frames kept per second (0: all)"
     )
     p.add_argument("--preview-hz", type=float, default=5.0, help="Foxglove images, depth, skeleton")
+    p.add_argument(
+        "--preview-width", type=int, default=320, help="Foxglove images' width (0: full size)"
+    )
     p.add_argument("--plot-hz", type=float, default=20.0, help="JSON plots and transforms (0: all)")
     p.add_argument("--no-json", action="store_true", help="skip the JSON plot channels")
     p.add_argument("--no-foxglove", action="store_true", help="skip the Foxglove channels")

@@ -92,16 +92,37 @@ def transform(ns: int, parent: str, child: str, xyz: Any, quat_wxyz: Any) -> dic
     }
 
 
+def encode_jpeg(image: np.ndarray, quality: int) -> bytes:
+    """BGR pixels as JPEG with optimised Huffman tables (the same pixels, ~20 % fewer bytes)."""
+    params = [cv2.IMWRITE_JPEG_QUALITY, quality, cv2.IMWRITE_JPEG_OPTIMIZE, 1]
+    ok, buf = cv2.imencode(".jpg", image, params)
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
 def jpeg_of(frame: ColorFrame, quality: int = 75) -> bytes:
     """The frame as JPEG bytes (as it came if it is one already)."""
     if frame.encoding == "jpeg":
         assert frame.jpeg is not None
         return bytes(frame.jpeg)
     assert frame.image is not None
-    ok, buf = cv2.imencode(".jpg", frame.image, [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise ValueError("JPEG encoding failed")
-    return buf.tobytes()
+    return encode_jpeg(frame.image, quality)
+
+
+def preview_jpeg(frame: ColorFrame, width: int, jpeg: bytes | None, quality: int = 60) -> bytes:
+    """The frame as JPEG at most ``width`` pixels wide (0: as it is; ``jpeg``: the frame's
+    own JPEG if the caller has it, used as it is when no scaling is needed)."""
+    if width <= 0 or frame.width <= width:
+        return jpeg if jpeg is not None else jpeg_of(frame, quality)
+    image: np.ndarray | None = frame.image
+    if image is None:
+        assert frame.jpeg is not None
+        image = cv2.imdecode(np.frombuffer(bytes(frame.jpeg), np.uint8), cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError("undecodable JPEG frame")
+    height = max(1, round(frame.height * width / frame.width))
+    return encode_jpeg(cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA), quality)
 
 
 def compressed_image(frame: ColorFrame, frame_id: str, jpeg: bytes) -> dict[str, Any]:
@@ -216,7 +237,12 @@ class FoxgloveView:
     """Turns bus messages into Foxglove messages, remembering what a later one needs."""
 
     def __init__(
-        self, robot: str, preview_hz: float = 10.0, plot_hz: float = 20.0, depth_step: int = 4
+        self,
+        robot: str,
+        preview_hz: float = 10.0,
+        plot_hz: float = 20.0,
+        depth_step: int = 4,
+        preview_width: int = 0,
     ) -> None:
         self._keys = {
             keys.COLOR.key(robot): "color",
@@ -233,6 +259,7 @@ class FoxgloveView:
         plot = int(1e9 / plot_hz) if plot_hz > 0 else 0
         self._throttles |= {k: _Throttle(plot) for k in ("joints", "pose")}
         self._depth_step = depth_step
+        self._preview_width = preview_width
         self._body: BodyState | None = None
         self._hand_m: tuple[float, float, float] = (0.0, 0.0, 0.5)
         self.description_sent = False
@@ -256,7 +283,7 @@ class FoxgloveView:
                     if kind == "color"
                     else (ROBOT_IMAGE, "front_camera")
                 )
-                data = jpeg if jpeg is not None else jpeg_of(msg)
+                data = preview_jpeg(msg, self._preview_width, jpeg)
                 out.append(
                     (topic, "foxglove.CompressedImage", compressed_image(msg, frame_id, data))
                 )

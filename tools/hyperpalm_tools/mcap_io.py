@@ -4,8 +4,9 @@ Each key gets one channel that replays (its schema is the message's JSON schema)
 
 * ``hyperpalm-msgpack``: the payload exactly as sent, or, for a raw colour frame, the same
   frame re-encoded as JPEG (channel metadata ``recoded: jpeg``; every consumer reads both);
-* ``hyperpalm-msgpack+zstd``: depth, the payload exactly as sent, zstd-compressed (lossless),
-  kept at most ``depth_hz`` times a second.
+* ``hyperpalm-depth16``: depth, the payload exactly as sent, compressed losslessly by
+  ``depth_codec`` (row differences, byte planes, zstd), kept at most ``depth_hz`` times a
+  second; ``hyperpalm-msgpack+zstd`` (the payload zstd-compressed) is still read.
 
 ``--raw`` keeps every payload as sent. Small messages also get a JSON channel
 (``<key>/json``) for plots, and the Foxglove channels of ``foxglove_view`` give pictures:
@@ -33,6 +34,7 @@ from hyperpalm_schemas import (
     MESSAGE_TYPES,
     ColorFrame,
     DecodeError,
+    DepthFrame,
     Message,
     decode,
     encode,
@@ -40,13 +42,18 @@ from hyperpalm_schemas import (
     peek_type,
     restamp,
 )
-from hyperpalm_tools import foxglove_view
+from hyperpalm_tools import depth_codec, foxglove_view
 from hyperpalm_tools.foxglove_view import FoxgloveView, jpeg_of
 
 LOSSLESS = "hyperpalm-msgpack"
 ZSTD = "hyperpalm-msgpack+zstd"
-REPLAYABLE = (LOSSLESS, ZSTD)
+DEPTH16 = "hyperpalm-depth16"
+REPLAYABLE = (LOSSLESS, ZSTD, DEPTH16)
 JSON_SKIP = {"ColorFrame", "DepthFrame"}
+JSON_DIGITS = 6
+"""Significant digits of the floats in the JSON channels (plots and Foxglove's): a float's
+17 digits are mostly noise to a plot and halve what chunk compression can do; ints (stamps)
+are kept whole."""
 
 
 @dataclass(frozen=True)
@@ -64,14 +71,19 @@ class RecordOptions:
 
     raw: bool = False
     """Keep every payload exactly as sent (large: raw colour and depth)."""
-    jpeg_quality: int = 70
+    jpeg_quality: int = 50
+    """Of raw colour frames (Huffman tables optimised: ~20 % smaller at the same pixels)."""
     depth_hz: float = 0.5
-    """Depth frames kept per second and key (0: all); each costs ~0.3 MB even compressed
-    (sensor noise does not compress), so all of them at 30 Hz would be ~500 MB a minute."""
+    """Depth frames kept per second and key (0: all); each costs 35-190 kB even compressed
+    losslessly (sensor noise does not compress), so all 30 a second would be 60-350 MB a
+    minute."""
     json_channels: bool = True
     foxglove: bool = True
     preview_hz: float = 5.0
     """Rate of the Foxglove image, depth and hand skeleton previews."""
+    preview_width: int = 320
+    """Foxglove camera previews are scaled down to this width (0: as recorded); the
+    replayable channels keep every frame at full size."""
     plot_hz: float = 20.0
     """Rate of the JSON plot channels and the transforms, per key."""
     robot: str = "hp1"
@@ -89,7 +101,12 @@ class McapRecorder:
         self._schemas: dict[str, int] = {}
         self._zstd = zstandard.ZstdCompressor(level=3)
         self._depth_last: dict[str, int] = {}
-        self._view = FoxgloveView(self.options.robot, self.options.preview_hz, self.options.plot_hz)
+        self._view = FoxgloveView(
+            self.options.robot,
+            self.options.preview_hz,
+            self.options.plot_hz,
+            preview_width=self.options.preview_width,
+        )
         self._plot_last: dict[str, int] = {}
         self._open = True
         self.count = 0
@@ -158,8 +175,8 @@ class McapRecorder:
         with self._lock:
             if not self._open:
                 return
-            if not o.raw and type_name == "DepthFrame":  # a compressor is not thread-safe
-                stored, encoding = self._zstd.compress(payload), ZSTD
+            if not o.raw and isinstance(msg, DepthFrame):  # a compressor is not thread-safe
+                stored, encoding = self._depth(payload, msg)
             fox: list[foxglove_view.Out] = []
             if o.foxglove and msg is not None and self._view.wants(key):
                 if not self._view.description_sent:
@@ -177,9 +194,15 @@ class McapRecorder:
                 and self._plot(key, t)
             ):
                 jchan = self._channel(key + "/json", type_name, "json")
-                self._add(jchan, t, msg.model_dump_json().encode())
+                self._add(jchan, t, plot_json(msg.model_dump(mode="json")))
             for topic, schema_name, body in fox:
-                self._add(self._channel(topic, schema_name, "json"), t, json.dumps(body).encode())
+                self._add(self._channel(topic, schema_name, "json"), t, plot_json(body))
+
+    def _depth(self, payload: bytes, msg: DepthFrame) -> tuple[bytes, str]:
+        try:
+            return depth_codec.pack(payload, msg.height, msg.width, self._zstd), DEPTH16
+        except depth_codec.DepthCodecError:
+            return self._zstd.compress(payload), ZSTD
 
     def _plot(self, key: str, t: int) -> bool:
         if (
@@ -195,6 +218,21 @@ class McapRecorder:
             if self._open:
                 self._open = False
                 self._writer.finish()
+
+
+def _rounded(value: Any) -> Any:
+    if type(value) is float:
+        return float(f"{value:.{JSON_DIGITS}g}")
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_rounded(v) for v in value]
+    return value
+
+
+def plot_json(body: Any) -> bytes:
+    """Compact JSON with floats to ``JSON_DIGITS`` significant digits."""
+    return json.dumps(_rounded(body), separators=(",", ":")).encode()
 
 
 def _decoded(payload: bytes, model: type[Message]) -> Message | None:
@@ -221,6 +259,8 @@ class Selection:
 
 
 def _payload(encoding: str, data: bytes, unzstd: zstandard.ZstdDecompressor) -> bytes:
+    if encoding == DEPTH16:
+        return depth_codec.unpack(bytes(data), unzstd)
     return unzstd.decompress(data) if encoding == ZSTD else bytes(data)
 
 
