@@ -3,8 +3,10 @@
 The camera service with its demo driver is ticked at 30 Hz in simulated time (so the rate
 does not depend on the machine's load) and each colour frame gets fresh sensor noise, as a
 real camera's does (the demo alone repeats frames, which chunk compression stores nearly
-free). The rest of a session's keys took 8-9 MB a minute in ``bench/record_size.py`` (a real
-30 Hz recording's robot and hand keys); the camera's share must leave them that room.
+free). The rest of a session's keys (a real 30 Hz recording's robot and hand keys, with their
+JSON and Foxglove channels and MCAP's per-message records and indexes) took 13.4 MB a minute
+in ``bench/record_size.py --sensor-noise 2.5`` (33.3 in all, less this camera-only 19.9);
+the camera's share must leave them that room.
 """
 
 from __future__ import annotations
@@ -23,8 +25,8 @@ from hyperpalm_schemas import keys
 from hyperpalm_tools.mcap_io import McapRecorder, RecordOptions, read_recording
 
 BUDGET_MB_PER_MIN = 40.0
-OTHER_KEYS_MB_PER_MIN = 10.0
-"""Room left for every non-camera key (8-9 MB a minute measured, see the module doc)."""
+OTHER_KEYS_MB_PER_MIN = 14.0
+"""Room left for every non-camera key (13.4 MB a minute measured, see the module doc)."""
 SECONDS = 4.0  # two depth frames at the default 0.5 Hz: the minute's average rate
 FPS = 30.0
 
