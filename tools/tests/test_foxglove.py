@@ -207,3 +207,30 @@ def test_snapshot_draws_every_panel_from_the_foxglove_channels(tmp_path: Path) -
         assert tile.std() > 5.0
     scene = img[4 + 52 + h : 4 + 52 + 2 * h, 4 + w : 4 + 2 * w]
     assert (scene[..., 2] > 180).sum() > 100  # the robot's orange thighs are drawn
+
+
+def test_previews_are_scaled_down_and_still_the_picture(tmp_path: Path) -> None:
+    y, x = np.mgrid[0:480, 0:640]
+    image = np.stack([x // 3, y // 2, (x + y) // 5], axis=-1).astype(np.uint8)
+    frame = ColorFrame(header=_h(1), camera="demo", encoding="bgr8", width=640, height=480,
+                       image=image)  # fmt: skip
+    path = tmp_path / "big.mcap"
+    with open(path, "wb") as f:
+        rec = McapRecorder(f, RecordOptions(preview_hz=0.0))
+        rec.write("hyperpalm/hp1/camera/color", encode(frame), 1_000)
+        rec.finish()
+    ((_n, _d, img),) = _read(path)[foxglove_view.HAND_IMAGE]
+    jsonschema.validate(img, foxglove_view.schema("CompressedImage"))
+    raw = base64.b64decode(img["data"])
+    pixels = cv2.imdecode(np.frombuffer(raw, np.uint8), cv2.IMREAD_COLOR)
+    assert pixels is not None and pixels.shape == (240, 320, 3)
+    small = cv2.resize(image, (320, 240), interpolation=cv2.INTER_AREA)
+    assert np.abs(pixels.astype(int) - small.astype(int)).mean() < 3.0
+
+
+def test_json_plots_keep_six_significant_digits(tmp_path: Path) -> None:
+    got = _recorded(tmp_path)
+    ((_n, _d, body),) = got["hyperpalm/hp1/robot/body_state/json"]
+    assert body["quaternion_wxyz"] == [0.995004, 0.0, 0.0, 0.0998334]
+    assert body["position_m"] == [0.5, 0.1, 0.2]
+    assert body["header"]["stamp_ns"] == _h(3).stamp_ns  # ints are kept whole
