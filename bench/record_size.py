@@ -8,8 +8,11 @@ The traffic is made in simulated time, so it is what a 30 Hz camera gives howeve
 machine: the camera service with its demo driver (640x480 colour and depth, encoded by the
 service as it publishes) ticked at 30 Hz, and every other key as a real 30 Hz recording of the
 demo had it (``data/traffic_6s.mcap``: 6 s of the non-camera keys, looped, each message
-re-stamped by the replay's own ``live``). It is written by the recorder itself
-(``McapRecorder.write``, default options) into an MCAP file, whose size is the figure.
+re-stamped by the replay's own ``live``; cut from seconds 20-26 of a 60 s ``hyperpalm record``
+of the demo whose camera reached 30 Hz, every key but ``camera/**``, written with
+``RecordOptions(raw=True, json_channels=False, foxglove=False)``). The recorder itself
+(``McapRecorder.write``, default options) writes it into an MCAP file, whose size is the
+figure.
 
 The demo holds each pose for a while and its colour has no sensor noise, so many frames are
 byte-identical and MCAP's chunk compression stores them nearly free; ``--sensor-noise SIGMA``
