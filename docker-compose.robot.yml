@@ -40,9 +40,12 @@ services:
     restart: unless-stopped
     volumes:
       - ${HYPERPALM_CERTS:-./certs}:/certs:ro
+    cap_add: [SYS_NICE]  # --realtime: SCHED_FIFO, as the loops whose messages it carries
+    ulimits:
+      rtprio: 99
     # The runtime's router (the zenoh of the services, and the one the fault table and the
     # security tests ran), in this machine's image.
-    command: ["python", "-m", "hyperpalm_runtime.router", "--config", "/certs/robot.json5"]
+    command: ["python", "-m", "hyperpalm_runtime.router", "--config", "/certs/robot.json5", "--realtime", "15"]
 
   gait:
     <<: *robot

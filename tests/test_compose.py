@@ -26,6 +26,7 @@ import pytest
 import yaml
 
 from hyperpalm_runtime import manifest
+from hyperpalm_runtime.router import PRIORITY as ROUTER_PRIORITY
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_tools import workspace
 from hyperpalm_tools.cli import main as hyperpalm
@@ -216,7 +217,13 @@ def test_one_router_per_machine_on_the_generated_mutual_tls_config(tmp_path: Pat
         assert router["build"]["dockerfile"] == f"docker/{role}.Dockerfile", role
         assert "./certs:/certs:ro" in router["volumes"], role
         config = f"/certs/{role}.json5"
-        assert router["command"] == ["python", "-m", "hyperpalm_runtime.router", "--config", config]
+        assert router["command"] == [
+            "python", "-m", "hyperpalm_runtime.router", "--config", config,
+            "--realtime", str(ROUTER_PRIORITY),
+        ]  # fmt: skip
+        # every message between two of the machine's services passes through it: it must not
+        # be starved by ordinary work any more than the loops are
+        assert "SYS_NICE" in router["cap_add"] and router["ulimits"]["rtprio"] >= 15, role
         assert (certs / f"{role}.json5").is_file()
         assert f'"/certs/{role}.key"' in (certs / f"{role}.json5").read_text()
         for name, svc in services.items():

@@ -24,6 +24,7 @@ from typing import Any
 
 from proxy import LinkProxy
 
+from hyperpalm_runtime.router import PRIORITY as ROUTER_PRIORITY
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.testing import free_port, wait_for
 from hyperpalm_runtime.zenoh_bus import RECONNECT_RETRY, ZenohBus
@@ -238,6 +239,7 @@ class Rig:
             path = router_file(self.dir, "operator", self.operator_port, [self.proxy.endpoint])
         # the command each machine's router runs in the compose files
         argv = [sys.executable, "-m", "hyperpalm_runtime.router", "--config", str(path)]
+        argv += ["--realtime", str(ROUTER_PRIORITY)]
         self.launchers[side].start(f"router_{side}", argv)
         port = self.robot_port if side == "robot" else self.operator_port
         assert wait_for(lambda: port_open("127.0.0.1", port), timeout_s=20), f"{side} router"

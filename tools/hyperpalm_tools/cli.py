@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from hyperpalm_runtime.config_errors import EXIT_CODE, as_config_error
+from hyperpalm_runtime.router import PRIORITY as ROUTER_PRIORITY
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, keys
 from hyperpalm_tools.launcher import (
@@ -237,7 +238,7 @@ def cmd_foxglove(args: argparse.Namespace) -> int:
 def cmd_router(args: argparse.Namespace) -> int:
     from hyperpalm_tools.router import run_router
 
-    run_router(args.listen, args.config)
+    run_router(args.listen, args.config, args.realtime)
     return 0
 
 
@@ -355,6 +356,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("router", help="a Zenoh router (no zenohd needed)")
     p.add_argument("--listen", nargs="+", default=["tcp/127.0.0.1:7447"])
     p.add_argument("--config", default=None, help="a zenoh JSON5 file (replaces --listen)")
+    p.add_argument(
+        "--realtime",
+        type=int,
+        default=ROUTER_PRIORITY,
+        metavar="PRIORITY",
+        help=f"SCHED_FIFO priority where permitted (default {ROUTER_PRIORITY}; 0: ordinary)",
+    )
     p.set_defaults(func=cmd_router)
 
     p = sub.add_parser("keys", help="list every key with its message type")
