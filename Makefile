@@ -11,7 +11,7 @@ export UV_LINK_MODE ?= copy
 TORCH_WHEELS ?= /opt/wheels
 
 .PHONY: uv install install-runtime demo test test-deps test-unit test-integration test-slim lint fmt \
-        typecheck bench profile train-gesture loso-gesture gesture-torch hand-model schemas clean
+        typecheck bench profile train-gesture train-gesture-check loso-gesture gesture-torch hand-model schemas clean
 
 ## install: every package of the workspace in .venv with every extra and the dev tools (ruff,
 ## mypy, pytest, Playwright: the root's `dev` group), plus the hand-landmark model bundle
@@ -104,13 +104,21 @@ profile:
 	nice -n 10 $(RUN) python bench/tick_cost.py --profile $(SERVICE) --sort tottime
 
 ## train-gesture: fetch and verify the gesture data (from $$HYPERPALM_DATA), retrain both gesture
-## models and rewrite the report (torch, CPU build, training only)
+## models and rewrite the report (torch, CPU build, training only). A quick run that leaves the
+## shipped models alone: make train-gesture GESTURE_TRAIN_ARGS="--epochs 2 --out build/gesture-quick"
 # torch goes to build/torch, outside the venv, so that `uv sync` never removes it.
 GESTURE_DATA := build/gesture-data
+GESTURE_TRAIN_ARGS ?=
 train-gesture: gesture-torch
 	$(RUN) hyperpalm data fetch --dest $(GESTURE_DATA)
-	HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train --temperature-from-loso
-	HYPERPALM_DATA=$(GESTURE_DATA) $(RUN) python -m hyperpalm_gesture.training.report
+	HYPERPALM_DATA=$(GESTURE_DATA) PYTHONPATH=build/torch $(RUN) python -m hyperpalm_gesture.training.train --temperature-from-loso $(GESTURE_TRAIN_ARGS)
+	@if [ -z "$(findstring --out,$(GESTURE_TRAIN_ARGS))" ]; then \
+	  HYPERPALM_DATA=$(GESTURE_DATA) $(RUN) python -m hyperpalm_gesture.training.report; fi
+
+## train-gesture-check: the training entry point on the sample in the repository (a few epochs,
+## no data folder) writes an ONNX model the service loads (about 15 s of CPU)
+train-gesture-check: gesture-torch
+	PYTHONPATH=build/torch $(RUN) pytest -p no:cacheprovider services/gesture/tests/test_train_entry.py -q
 
 ## loso-gesture: leave-one-source-out for the paper model and the default (slow: ~10 min each)
 loso-gesture: gesture-torch

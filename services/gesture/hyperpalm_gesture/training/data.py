@@ -143,21 +143,30 @@ def with_nan_z(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
 def load_more(root: Path, manifest: dict[str, Any] | None = None) -> Dataset:
     """The labelled CSVs of ``keypoints/more``, one source per repository (manifest order)."""
     manifest = manifest or load_manifest()
+    parts = [
+        load_keypoint_table(root / src["files"][0]["path"], source=src["name"])
+        for src in manifest["sources"]
+        if src["kind"] == "keypoints-labelled"
+    ]
+    data = Dataset.concat(parts)
+    data.groups = np.array([f"{s}:{i}" for i, s in enumerate(data.sources)])
+    return data
+
+
+def load_keypoint_table(path: Path, source: str | None = None) -> Dataset:
+    """A table with columns ``label, x0, y0, ..., x20, y20`` (labels ours) and ``source``
+    unless ``source`` names them all, such as the sample shipped in ``tests/data``."""
     pts: list[list[float]] = []
     labels: list[int] = []
     sources: list[str] = []
-    for src in manifest["sources"]:
-        if src["kind"] != "keypoints-labelled":
-            continue
-        with (root / src["files"][0]["path"]).open(newline="") as f:
-            for rec in csv.DictReader(f):
-                pts.append([float(rec[f"{a}{i}"]) for i in range(21) for a in "xy"])
-                labels.append(CLASSES.index(GestureLabel(rec["label"])))
-                sources.append(src["name"])
+    with path.open(newline="") as f:
+        for rec in csv.DictReader(f):
+            pts.append([float(rec[f"{a}{i}"]) for i in range(21) for a in "xy"])
+            labels.append(CLASSES.index(GestureLabel(rec["label"])))
+            sources.append(source or rec["source"])
     points = np.array(pts, dtype=np.float64).reshape(-1, 21, 2)
-    src_arr = np.array(sources)
     groups = np.array([f"{s}:{i}" for i, s in enumerate(sources)])
-    return Dataset(with_nan_z(points), np.array(labels, dtype=np.int64), src_arr, groups)
+    return Dataset(with_nan_z(points), np.array(labels, dtype=np.int64), np.array(sources), groups)
 
 
 def full_dataset(root: Path) -> Dataset:

@@ -32,6 +32,7 @@ from hyperpalm_gesture.training.mlp import (
     softmax,
     train,
 )
+from hyperpalm_gesture.training.synthetic import synthetic_dataset
 
 PHOTO_SOURCES = {"sign-language-digits"}
 
@@ -75,17 +76,24 @@ def run(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
     """(N, 6) logits, each row's from the model trained without its source; the same after
     enrolment on the first rows of that source (NaN for photos, which have one photo per
-    person and gesture), and the mask of those enrol rows."""
+    person and gesture), and the mask of those enrol rows. A config's synthetic rows
+    (``synthetic.py``) join every fold's training set and are never scored."""
     logits = np.zeros((len(data), 6))
     adapted = np.full((len(data), 6), np.nan)
     enrol_rows = np.zeros(len(data), dtype=bool)
     names = sorted(set(data.sources.tolist()))
     pool = augmented_pool(data, cfg, seed + 1)
+    extra = synthetic_dataset(cfg, seed)
+    extra_pool = None if extra is None else augmented_pool(extra, cfg, seed + 2)
     for i, name in enumerate(names):
         t0 = time.perf_counter()
         held = data.sources == name
         keep = np.flatnonzero(~held)
-        model = train(data.subset(keep), cfg, seed, pool=pool[:, keep])
+        fold, fold_pool = data.subset(keep), pool[:, keep]
+        if extra is not None and extra_pool is not None:
+            fold = Dataset.concat([fold, extra])
+            fold_pool = np.concatenate([fold_pool, extra_pool], axis=1)
+        model = train(fold, cfg, seed, pool=fold_pool)
         logits[held] = model.logits(model.featurise(data.points[held]))
         if name not in PHOTO_SOURCES:
             rows = np.flatnonzero(held)

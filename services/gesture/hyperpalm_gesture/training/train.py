@@ -14,6 +14,11 @@ For each of ``paper`` (the paper's 62-256-128 MLP) and the default variant
    (``reports/random_split_<variant>.json``), the secondary figure.
 
 Fixed seed and one thread: the same command writes the same bytes on the same machine.
+
+A quick run (``make train-gesture GESTURE_TRAIN_ARGS="--epochs 2 --out build/gesture-quick"``)
+trains fewer epochs and writes its models and split scores under ``--out`` instead of the
+package; ``--rows CSV`` trains on a keypoint table such as ``tests/data/keypoints_sample.csv``
+instead of the data folder.
 """
 
 from __future__ import annotations
@@ -34,12 +39,14 @@ from hyperpalm_gesture.training.data import (
     Dataset,
     data_root,
     full_dataset,
+    load_keypoint_table,
     stratified_split,
 )
 from hyperpalm_gesture.training.export import export_layers
 from hyperpalm_gesture.training.loso import logits_path
 from hyperpalm_gesture.training.metrics import source_scores
 from hyperpalm_gesture.training.mlp import TrainedMLP, fit_temperature, softmax, train
+from hyperpalm_gesture.training.synthetic import with_synthetic
 
 SEED = 20240613
 TEST_FRACTION = 0.25
@@ -67,7 +74,7 @@ def out_of_source_logits(data: Dataset, cfg: dict[str, Any], seed: int) -> Any:
     logits = np.zeros((len(data), len(CLASSES)))
     for k in range(FOLDS):
         held = folds == k
-        model = train(data.subset(np.flatnonzero(~held)), cfg, seed)
+        model = train(with_synthetic(data.subset(np.flatnonzero(~held)), cfg, seed), cfg, seed)
         logits[held] = model.logits(model.featurise(data.points[held]))
     return logits
 
@@ -97,7 +104,7 @@ def metadata(model: TrainedMLP, cfg: dict[str, Any], t: float, n: int, seed: int
 
 def random_split_scores(data: Dataset, cfg: dict[str, Any], seed: int, t: float) -> Any:
     tr, te = stratified_split(data, TEST_FRACTION, seed)
-    model = train(data.subset(tr), cfg, seed)
+    model = train(with_synthetic(data.subset(tr), cfg, seed), cfg, seed)
     test = data.subset(te)
     probs = softmax(model.logits(model.featurise(test.points)) / t)
     return source_scores(probs, test.labels, DEFAULT_THRESHOLD)
@@ -115,32 +122,52 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="fit the temperature on build/loso/<variant>.npz (43 folds) instead of 5 folds",
     )
+    parser.add_argument("--epochs", type=int, default=None, help="override every config's")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="write the models and split scores here, not into the package (quick runs)",
+    )
+    parser.add_argument(
+        "--rows",
+        type=Path,
+        default=None,
+        help="train on this keypoint table (source,label,x0..y20) instead of the data folder",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(1)  # one thread: the same float sums, so the same weights
     torch.use_deterministic_algorithms(True)
 
-    data = full_dataset(data_root())
+    data = load_keypoint_table(args.rows) if args.rows else full_dataset(data_root())
     print(f"{len(data)} rows from {len(set(data.sources.tolist()))} sources")
-    for variant, cfg in (("default", CONFIGS[DEFAULT]), ("paper", CONFIGS["paper"])):
+    report_dir = REPORT_DIR if args.out is None else args.out
+    for variant, base in (("default", CONFIGS[DEFAULT]), ("paper", CONFIGS["paper"])):
         if args.only and variant != args.only:
             continue
+        cfg = base if args.epochs is None else {**base, "epochs": args.epochs}
+        out = MODELS[variant] if args.out is None else args.out / MODELS[variant].name
         t0 = time.perf_counter()
         loso = logits_path(cfg["name"])
-        if args.temperature_from_loso and loso.is_file():
+        oos = None
+        if args.temperature_from_loso and args.epochs is None and loso.is_file():
             with np.load(loso) as z:
-                oos = z["logits"]
-        else:
+                oos = z["logits"] if len(z["logits"]) == len(data) else None
+        if oos is None:
             oos = out_of_source_logits(data, cfg, args.seed)
         t = fit_temperature(oos, data.labels)
-        model = with_temperature(train(data, cfg, args.seed), t)
-        export_layers(model.layers, MODELS[variant], metadata(model, cfg, t, len(data), args.seed))
+        rows = with_synthetic(data, cfg, args.seed)
+        model = with_temperature(train(rows, cfg, args.seed), t)
+        meta = metadata(model, cfg, t, len(data), args.seed)
+        meta["samples"]["synthetic"] = len(rows) - len(data)
+        export_layers(model.layers, out, meta)
         if not args.no_split:
             split = random_split_scores(data, cfg, args.seed, t)
-            REPORT_DIR.mkdir(parents=True, exist_ok=True)
-            path = REPORT_DIR / f"random_split_{variant}.json"
+            report_dir.mkdir(parents=True, exist_ok=True)
+            path = report_dir / f"random_split_{variant}.json"
             path.write_text(json.dumps({cfg["name"]: split}, indent=1) + "\n")
         print(f"{variant} ({cfg['name']}): temperature {t:.3f}, "
-              f"{time.perf_counter() - t0:.0f} s -> {MODELS[variant]}")  # fmt: skip
+              f"{time.perf_counter() - t0:.0f} s -> {out}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from hyperpalm_pose.geometry import F64, MIDDLE_MCP, PALM, WRIST, palm_frame
-from hyperpalm_pose.sim.hand import HandShape
+from hyperpalm_schemas.hand_model import HandShape
 from hyperpalm_schemas.rotations import rotvec_to_matrix
 
 DATASET = Path(__file__).parent / "data" / "sign_digits.npz"
@@ -109,7 +109,7 @@ def surface(lm: F64, scale: float) -> HandShape:
     palm = lm[list(PALM)]
     half_w = float(np.ptp(palm[:, 0])) / 2
     lo, hi = float(palm[:, 1].min()), float(palm[:, 1].max())
-    # The flat middle of a wide ellipsoid, cut to the metacarpals (as in ``hand.hand_shape``).
+    # The flat middle of a wide ellipsoid, cut to the metacarpals (as in ``hand_model.hand_shape``).
     centre = [0.0, (lo + hi) / 2, 0.0]
     axes = [2.1 * half_w, 0.9 * (hi - lo), 0.0125 * size]
     ell = np.array([[*centre, *axes, 1.3 * half_w, 0.58 * (hi - lo)]])

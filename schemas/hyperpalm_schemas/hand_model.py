@@ -3,6 +3,10 @@
 Hand axes: x to the thumb side, y to the fingers, z out of the palm; origin at the palm centre
 (the mean of the wrist and four knuckles), which is the pose both the benchmark and the
 "robust" estimator report.
+
+It lives in the contract package because two services use it: the pose simulator renders it
+(``hyperpalm_pose.sim``), and the gesture training poses it as synthetic hands
+(``hyperpalm_gesture.training.synthetic``); a service may not import another.
 """
 
 from __future__ import annotations
@@ -10,9 +14,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-from hyperpalm_pose.geometry import F64, PALM
 from hyperpalm_schemas.rotations import axis_rotation
+
+F64 = NDArray[np.float64]
+PALM = (0, 5, 9, 13, 17)
+"""The wrist and the four knuckles (MediaPipe's landmark numbers): the rigid palm."""
 
 # name: (MCP x, MCP y, splay deg, segment lengths, radius), metres.
 FINGERS: dict[str, tuple[float, float, float, tuple[float, float, float], float]] = {
