@@ -7,7 +7,8 @@ For each of ``paper`` (the paper's 62-256-128 MLP) and the default variant
 
 1. the softmax temperature is fitted on out-of-source logits: the sources are cut into
    five folds, a model trained on four folds scores the fifth (or, with
-   ``--temperature-from-loso``, the 43-fold logits ``loso.py`` saved);
+   ``--temperature-from-loso``, the 43-fold logits ``loso.py`` saved; without them, as in a
+   fresh clone, the committed model's temperature when it was made by the same recipe);
 2. the model is trained on every row of every source, the temperature folded into its last
    layer, and it is written to ``hyperpalm_gesture/models`` with its metadata;
 3. the same recipe is trained on a 75 % random split and scored on the other 25 %
@@ -87,6 +88,23 @@ def with_temperature(model: TrainedMLP, t: float) -> TrainedMLP:
     return TrainedMLP(layers, model.config, 1.0)
 
 
+def committed_temperature(model: Path, cfg: dict[str, Any], n: int, seed: int) -> float | None:
+    """The temperature of the committed model, if it was made by this very recipe (config,
+    rows, seed): it was fitted on the 43-fold out-of-source logits, which a fresh clone does
+    not have (``build/loso``), and the same recipe gives the same weights, so a fresh clone
+    writes the same model. None if the recipe differs."""
+    path = model.with_suffix(".json")
+    if not path.is_file():
+        return None
+    meta = json.loads(path.read_text())
+    same = meta.get("config") == cfg and meta.get("seed") == seed
+    if not same or meta.get("samples", {}).get("train") != n:
+        return None
+    print(f"{cfg['name']}: the committed model's LOSO temperature ({path.name}); "
+          "make loso-gesture refits it")  # fmt: skip
+    return float(meta["temperature"])
+
+
 def metadata(model: TrainedMLP, cfg: dict[str, Any], t: float, n: int, seed: int) -> Any:
     w, b = model.layers[-1]
     return {
@@ -150,16 +168,22 @@ def main(argv: list[str] | None = None) -> None:
         t0 = time.perf_counter()
         loso = logits_path(cfg["name"])
         oos = None
-        if args.temperature_from_loso and args.epochs is None and loso.is_file():
-            with np.load(loso) as z:
-                oos = z["logits"] if len(z["logits"]) == len(data) else None
-        if oos is None:
-            oos = out_of_source_logits(data, cfg, args.seed)
-        t = fit_temperature(oos, data.labels)
+        t = None
+        if args.temperature_from_loso and args.epochs is None and args.rows is None:
+            if loso.is_file():
+                with np.load(loso) as z:
+                    oos = z["logits"] if len(z["logits"]) == len(data) else None
+            else:
+                t = committed_temperature(MODELS[variant], cfg, len(data), args.seed)
+        if t is None:
+            if oos is None:
+                oos = out_of_source_logits(data, cfg, args.seed)
+            t = fit_temperature(oos, data.labels)
         rows = with_synthetic(data, cfg, args.seed)
         model = with_temperature(train(rows, cfg, args.seed), t)
         meta = metadata(model, cfg, t, len(data), args.seed)
-        meta["samples"]["synthetic"] = len(rows) - len(data)
+        if len(rows) > len(data):
+            meta["samples"]["synthetic"] = len(rows) - len(data)
         export_layers(model.layers, out, meta)
         if not args.no_split:
             split = random_split_scores(data, cfg, args.seed, t)
