@@ -172,15 +172,22 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="leave-one-source-out run of one config")
     parser.add_argument("--config", choices=[*sorted(CONFIGS), "default"], required=True)
     parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD)
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=SEED,
+        help="another seed measures the run-to-run spread (saved as <config>_seed<N>.npz)",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     data = full_dataset(data_root())
     name = DEFAULT if args.config == "default" else args.config
     cfg = CONFIGS[name]
     t0 = time.perf_counter()
-    logits, adapted, enrol_rows = run(data, cfg)
+    logits, adapted, enrol_rows = run(data, cfg, args.seed)
     BUILD.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(logits_path(name), logits=logits, adapted=adapted, enrol_rows=enrol_rows)
+    out = logits_path(name if args.seed == SEED else f"{name}_seed{args.seed}")
+    np.savez_compressed(out, logits=logits, adapted=adapted, enrol_rows=enrol_rows)
     result = score(logits, data, args.threshold)
     print(json.dumps({"config": name, **result["summary"]}, indent=1))
     print(f"{time.perf_counter() - t0:.0f} s")
