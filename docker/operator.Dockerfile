@@ -17,6 +17,7 @@ COPY runtime runtime
 COPY robot robot
 COPY tools tools
 COPY libs/camera_drivers libs/camera_drivers
+COPY libs/hand_model libs/hand_model
 COPY services/camera services/camera
 COPY services/gesture services/gesture
 COPY services/pose services/pose
@@ -25,7 +26,7 @@ COPY services/console services/console
 # One OpenCV: mediapipe's opencv-contrib-python is dropped for opencv-python-headless, as in the
 # workspace lock ([tool.uv] override-dependencies).
 COPY docker/opencv-override.txt docker/opencv-override.txt
-RUN uv pip install --system --no-cache --override docker/opencv-override.txt ./schemas ./runtime ./robot ./libs/camera_drivers ./tools \
+RUN uv pip install --system --no-cache --override docker/opencv-override.txt ./schemas ./runtime ./robot ./libs/camera_drivers ./libs/hand_model ./tools \
     './services/camera[realsense]' \
     ./services/gesture ./services/pose ./services/modes ./services/console
 # The hand model is built from the mediapipe 0.10.21 wheel at image build time, never at run time.

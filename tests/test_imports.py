@@ -135,12 +135,14 @@ LIBRARIES = {
     "hyperpalm_runtime",
     "hyperpalm_robot",
     "hyperpalm_camera_drivers",
+    "hyperpalm_hand_model",
 }
 ALLOWED: dict[str, set[str]] = {
     "hyperpalm_schemas": set(),
     "hyperpalm_runtime": {"hyperpalm_schemas"},
     "hyperpalm_robot": {"hyperpalm_schemas"},
     "hyperpalm_camera_drivers": {"hyperpalm_schemas"},
+    "hyperpalm_hand_model": {"hyperpalm_schemas"},
     "hyperpalm_tools": {"hyperpalm_schemas", "hyperpalm_runtime", "hyperpalm_robot"},
 }
 """The layers: what each package may import. A service may import the libraries only: never

@@ -26,7 +26,7 @@ from hyperpalm_gesture.training.synthetic import (
     synthetic_hands,
     with_synthetic,
 )
-from hyperpalm_schemas.hand_model import hand_shape
+from hyperpalm_hand_model import hand_shape
 
 N = 200
 

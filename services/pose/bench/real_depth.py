@@ -20,12 +20,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from hyperpalm_hand_model import hand_shape
 from hyperpalm_pose import create_estimator
 from hyperpalm_pose.geometry import F64
 from hyperpalm_pose.sim.render import LandmarkNoise, SensorModel
 from hyperpalm_pose.sim.ur3 import chordal_mean
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.hand_model import hand_shape
 from hyperpalm_schemas.rotations import matrix_to_rotvec
 
 SR305 = Intrinsics(fx=476.007, fy=476.007, cx=313.683, cy=242.755, width=640, height=480)

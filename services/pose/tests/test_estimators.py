@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
+from hyperpalm_hand_model import hand_shape
 from hyperpalm_pose import create_estimator
 from hyperpalm_pose.geometry import R_REF
 from hyperpalm_pose.sim.posed import PosedHand
 from hyperpalm_pose.sim.render import D435
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.hand_model import hand_shape
 from hyperpalm_schemas.rotations import axis_rotation, geodesic_deg
 
 K = D435

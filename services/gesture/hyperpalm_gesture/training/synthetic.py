@@ -1,7 +1,7 @@
 """Synthetic hands for the thin classes: the pose simulator's articulated hand, posed as each
 gesture (and as other hand shapes, for None), in many poses and from many viewpoints.
 
-The hand is the pose simulator's, ``hyperpalm_schemas.hand_model.hand_shape`` (21 joints,
+The hand is the pose simulator's, ``hyperpalm_hand_model.hand_shape`` (21 joints,
 per-finger flexion, thumb swing): no photo and no logged row goes into it, so synthetic rows
 can train every leave-one-source-out fold without leaking the held-out source. Each row draws:
 
@@ -27,7 +27,7 @@ import numpy.typing as npt
 from hyperpalm_gesture.features import BONES
 from hyperpalm_gesture.training.augment import BONE_PRIOR, normalise, vary_fingers
 from hyperpalm_gesture.training.data import CLOSE, NONE, ONE, OPEN, THREE, TWO, Dataset
-from hyperpalm_schemas.hand_model import hand_shape
+from hyperpalm_hand_model import hand_shape
 from hyperpalm_schemas.rotations import axis_rotation
 
 Array = npt.NDArray[np.float64]

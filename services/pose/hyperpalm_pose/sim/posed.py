@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hyperpalm_hand_model import hand_shape
 from hyperpalm_pose.geometry import F64
 from hyperpalm_pose.sim.render import D435, SensorModel, render_depth
-from hyperpalm_schemas.hand_model import hand_shape
 
 CLEAN = SensorModel(
     depth_noise_k=0.0, depth_corr_k=0.0, hole_rate=0.0, blob_hole_rate=0.0, flying_rate=0.0,

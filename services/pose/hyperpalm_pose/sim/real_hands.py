@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hyperpalm_hand_model import HandShape
 from hyperpalm_pose.geometry import F64, MIDDLE_MCP, PALM, WRIST, palm_frame
-from hyperpalm_schemas.hand_model import HandShape
 from hyperpalm_schemas.rotations import rotvec_to_matrix
 
 DATASET = Path(__file__).parent / "data" / "sign_digits.npz"

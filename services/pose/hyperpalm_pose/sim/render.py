@@ -8,9 +8,9 @@ from functools import partial
 
 import numpy as np
 
+from hyperpalm_hand_model import HandShape
 from hyperpalm_pose.geometry import F64
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.hand_model import HandShape
 
 D435 = Intrinsics(fx=615.0, fy=615.0, cx=320.5, cy=240.5, width=640, height=480)
 """A D435 colour stream at 640x480 (depth aligned to it)."""

@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hyperpalm_hand_model import hand_shape
 from hyperpalm_pose.estimator import PoseEstimator
 from hyperpalm_pose.geometry import F64, R_REF
 from hyperpalm_pose.sim.render import D435, LandmarkNoise, SensorModel, render_depth
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.hand_model import hand_shape
 from hyperpalm_schemas.rotations import axis_rotation, geodesic_deg
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")

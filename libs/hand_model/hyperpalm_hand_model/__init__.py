@@ -4,9 +4,10 @@ Hand axes: x to the thumb side, y to the fingers, z out of the palm; origin at t
 (the mean of the wrist and four knuckles), which is the pose both the benchmark and the
 "robust" estimator report.
 
-It lives in the contract package because two services use it: the pose simulator renders it
+A library of its own because two services use it: the pose simulator renders it
 (``hyperpalm_pose.sim``), and the gesture training poses it as synthetic hands
-(``hyperpalm_gesture.training.synthetic``); a service may not import another.
+(``hyperpalm_gesture.training.synthetic``); a service may not import another, and the contract
+package (``hyperpalm_schemas``) holds the messages and keys only.
 """
 
 from __future__ import annotations
