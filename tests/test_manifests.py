@@ -124,5 +124,6 @@ def test_the_readme_key_table_is_the_manifests() -> None:
 
 def test_every_topic_has_a_publisher_and_a_reader() -> None:
     for topic in keys.TOPICS:
-        assert any(topic in m.publishes for m in MANIFESTS) or topic is keys.HEALTH, topic.name
+        implied = topic in (keys.HEALTH, keys.PARAMS_CHANGED)  # every service's runner
+        assert any(topic in m.publishes for m in MANIFESTS) or implied, topic.name
         assert any(topic in m.subscribes for m in MANIFESTS), topic.name

@@ -47,7 +47,7 @@ class GaitController:
         self.robot = robot
         self.gait = TrotGait(params, robot)
         self.pose = np.zeros(6)
-        self._rate = np.array([pose_rate_mps] * 3 + [pose_rate_rps] * 3)
+        self.set_rates(pose_rate_mps, pose_rate_rps)
         self.walk_reach_m = walk_reach_m
         self.walk_tilt_rad = walk_tilt_rad
         self.max_joint_speed_rps = speed_fraction * robot.servo.no_load_speed_rps
@@ -67,6 +67,10 @@ class GaitController:
         self._stand_from: np.ndarray | None = None
         self._stand_s = 0.0
         self._stand_t = 0.0
+
+    def set_rates(self, pose_rate_mps: float, pose_rate_rps: float) -> None:
+        """The body pose's slews: shifts in m/s, tilts in rad/s."""
+        self._rate = np.array([pose_rate_mps] * 3 + [pose_rate_rps] * 3)
 
     def begin_stand(self, q_from: np.ndarray | None, duration_s: float) -> None:
         """Start over standing still: from the joints as measured (``q_from``) into the

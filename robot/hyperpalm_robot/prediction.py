@@ -15,6 +15,7 @@ import numpy as np
 
 from hyperpalm_robot.description import ROBOT, RobotDescription
 from hyperpalm_robot.gait_controller import GaitController
+from hyperpalm_robot.gait_tuning import GaitTuning
 from hyperpalm_robot.kinematics import body_ik_rolling
 from hyperpalm_schemas.rotations import planar_rotation
 
@@ -40,8 +41,8 @@ class BodyPredictor:
     def __init__(
         self, controller: GaitController | None = None, robot: RobotDescription = ROBOT
     ) -> None:
-        """``controller``: one built as the gait builds its own (the gait's settings); the
-        defaults are the gait's defaults. It must have no balance feedback: a prediction has
+        """``controller``: one built as the gait builds its own (``GaitTuning.controller``
+        with the gait's settings); the defaults are the gait's defaults. It must have no balance feedback: a prediction has
         no measured body to close the loop on."""
         self.robot = robot
         self._fresh = controller or GaitController(robot=robot)
@@ -53,6 +54,12 @@ class BodyPredictor:
         immutable, are shared: copying them was two thirds of the cost)."""
         c = self.shadow
         return copy.deepcopy(c, {id(c.robot): c.robot, id(c.gait.params): c.gait.params})
+
+    def retune(self, tuning: GaitTuning) -> None:
+        """The gait took new settings while running (live parameters): the shadow goes on from
+        where it is under them, as the gait's own controller does, and so does a later reset."""
+        tuning.apply(self._fresh)
+        tuning.apply(self.shadow)
 
     def reset(self) -> None:
         """The robot stands again from neutral (started, or ready after an interruption)."""

@@ -75,3 +75,31 @@ def test_the_ghost_joints_are_the_gaits_ik_at_the_end() -> None:
     path = BodyPredictor().predict(STILL, NEUTRAL, 0.5)
     q = GaitController().step(0.01, STILL, NEUTRAL)
     assert np.allclose(path.joints_end, q, atol=1e-6)
+
+
+def test_a_retuned_shadow_walks_on_at_the_new_limit() -> None:
+    """Live settings: mid-walk, the gait's speed limit drops; the shadow keeps its stride and
+    slows at the gait's deceleration, and a prediction from it tops out at the new limit."""
+    from hyperpalm_robot.gait_tuning import GaitTuning
+
+    walk = np.array([0.3, 0.0, 0.0])
+    p = BodyPredictor()
+    p.follow(1.0, walk, NEUTRAL)
+    phase = p.shadow.gait.phase
+    p.retune(GaitTuning(max_vx_mps=0.1, accel_mps2=0.4))
+    assert p.shadow.walking and p.shadow.gait.phase == phase  # no stand-up, no phase jump
+    path = p.predict(walk, NEUTRAL, 1.5, dt=0.01)
+    speed = np.diff(path.position[:, 0]) / 0.01
+    assert speed[0] > 0.25 and speed[-1] == pytest.approx(0.1, abs=1e-6)
+    assert speed[20] == pytest.approx(speed[0] - 0.4 * 0.2, abs=0.02)  # slows at 0.4 m/s²
+    p.reset()  # the robot stands up again: still under the new settings
+    again = p.predict(walk, NEUTRAL, 1.5, dt=0.01)
+    assert np.max(np.diff(again.position[:, 0]) / 0.01) == pytest.approx(0.1, abs=1e-6)
+
+
+def test_tuning_from_the_gaits_settings_ignores_what_it_does_not_know() -> None:
+    from hyperpalm_robot.gait_tuning import GaitTuning
+
+    t = GaitTuning.from_values({"max_vx_mps": 0.2, "balance": True, "commander": "x"})
+    assert t == GaitTuning(max_vx_mps=0.2)
+    assert t.controller().gait.params.max_vx_mps == 0.2

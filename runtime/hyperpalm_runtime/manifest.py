@@ -36,8 +36,9 @@ Side = Literal["operator", "robot"]
 class ServiceManifest:
     """One service, as the rest of the house sees it.
 
-    Every service also publishes ``keys.HEALTH`` for its own name and holds the liveliness
-    token ``keys.ALIVE``; those are implied and not listed.
+    Every service also publishes ``keys.HEALTH`` (and, after a live set, ``keys.PARAMS_CHANGED``)
+    for its own name and holds the liveliness token ``keys.ALIVE``; those are implied and not
+    listed.
     """
 
     name: str
@@ -68,8 +69,9 @@ class ServiceManifest:
         for topic in (*self.subscribes, *self.publishes):
             if topic not in keys.TOPICS:
                 raise ValueError(f"{self.name}: {topic.name!r} is not a topic of keys.TOPICS")
-        if keys.HEALTH in self.publishes:
-            raise ValueError(f"{self.name}: its own keys.HEALTH is implied; do not list it")
+        for implied in (keys.HEALTH, keys.PARAMS_CHANGED):
+            if implied in self.publishes:
+                raise ValueError(f"{self.name}: its own {implied.name} is implied; do not list it")
         for query in (*self.serves, *self.asks):
             if query not in keys.QUERIES:
                 raise ValueError(f"{self.name}: {query!r} is not a queryable of keys.QUERIES")

@@ -4,7 +4,8 @@
 set against the service's own settings model (every field and model validator) and the
 service's own rule (``Service.refuse_settings``, e.g. safety limits that may only tighten);
 a valid set waits for the next tick boundary, where ``apply_pending`` swaps the whole settings
-object in one assignment and the reply goes out with the value now in force. Only the names in
+object in one assignment and the reply goes out with the value now in force; then every setting
+goes out on ``keys.PARAMS_CHANGED``, for whatever follows this service's settings. Only the names in
 ``Service.live_settings`` can change; the rest need a restart with a new config. Every set is
 logged, accepted or not.
 """
@@ -137,6 +138,9 @@ class ParamServer:
                 reply(self._reply(ok, error, req.name if req.name in self._fields() else ""))
             except Exception as exc:  # the asker gone, or the bus closing
                 log.debug("param reply failed: %s", exc)
+            if ok:  # whatever depends on these settings follows without asking again
+                svc = self.service
+                svc.bus.publish(keys.PARAMS_CHANGED, self._reply(True), service=svc.name)
 
     def _fields(self) -> dict[str, Any]:
         s = self.settings

@@ -111,7 +111,7 @@ def test_set_applies_between_ticks_and_answers_the_new_value(
     assert reply is not None and reply.ok, reply
     assert reply.values_json == {"gain": "2.5"}
     assert svc.settings.gain == 2.5
-    assert wait_for(lambda: svc.seen[-1].gain == 2.5, timeout_s=2)
+    assert wait_for(lambda: bool(svc.seen) and svc.seen[-1].gain == 2.5, timeout_s=5)
     assert any("gain = 2.5 (was 1.0), set by operator-test" in r.message for r in caplog.records)
     # The loop saw either the old object or the new one, never a half-made one (on a loaded
     # machine its first tick may come only after the set: then it saw the new one alone).
@@ -154,6 +154,25 @@ def test_tightening_is_allowed(running: tuple[ToyService, ParamClient]) -> None:
     assert reply is not None and reply.ok and reply.values_json == {"limit": "3.0"}
     again = client.get("toy", "limit")
     assert again is not None and again.values_json == {"limit": "3.0"}
+
+
+def test_each_set_that_took_effect_is_announced_with_every_setting(
+    running: tuple[ToyService, ParamClient],
+) -> None:
+    _, client = running
+    changed = client.bus.events(keys.PARAMS_CHANGED)
+    key = keys.PARAMS_CHANGED.key(client.bus.robot, service="toy")
+    assert wait_for(lambda: client.bus.has_subscribers(key), timeout_s=10)
+    refused = client.set("toy", "gain", 11.0)
+    assert refused is not None and not refused.ok
+    reply = client.set("toy", "high", 2.0)
+    assert reply is not None and reply.ok
+    got: list[object] = []
+    assert wait_for(lambda: bool(got.extend(changed.drain()) or got), timeout_s=10)
+    (notice,) = got  # the refused set announced nothing
+    assert isinstance(notice, type(reply)) and notice.service == "toy" and notice.ok
+    assert notice.values_json["high"] == "2.0" and notice.values_json["gain"] == "1.0"
+    assert set(notice.values_json) == set(ToySettings.model_fields)
 
 
 def test_keys_are_under_the_robot() -> None:

@@ -89,6 +89,13 @@ ESTOP = Topic("safety/estop", EStop, "event", "robot", "latch the e-stop (anyone
 ESTOP_RESET = Topic("safety/estop_reset", EStopReset, "event", "robot", "clear it (operator)")
 SAFETY_STATE = Topic("safety/state", SafetyState, "event", "robot", "servo bridge safety chain")
 HEALTH = Topic("health/{service}", Health, "stream", "operator", "per-service health, 1 Hz")
+PARAMS_CHANGED = Topic(
+    "params/{service}/changed",
+    ParamReply,
+    "event",
+    "operator",
+    "a service's settings after a live set took effect",
+)
 
 TOPICS: tuple[Topic[Message], ...] = (
     COLOR,
@@ -110,6 +117,7 @@ TOPICS: tuple[Topic[Message], ...] = (
     ESTOP_RESET,
     SAFETY_STATE,
     HEALTH,
+    PARAMS_CHANGED,
 )
 
 MODES_QUERY = "modes/query"
@@ -131,7 +139,9 @@ setting) replies with a ParamReply holding the service's live settings."""
 PARAMS_SET = "params/{service}/set"
 """Queryable: a ParamRequest sets one setting, applied at a tick boundary; the ParamReply holds
 the new value or a one-line error. A key of its own, so the robot's access control can allow
-gets and sets to different identities (sets: the operator only)."""
+gets and sets to different identities (sets: the operator only). After each set that took
+effect the service publishes all its settings on ``PARAMS_CHANGED``, so whatever depends on
+them (modes' prediction of the gait) follows without asking again."""
 PARAM_MESSAGES: dict[str, tuple[type[Message], type[Message]]] = {
     PARAMS: (ParamRequest, ParamReply),
     PARAMS_SET: (ParamRequest, ParamReply),

@@ -26,7 +26,7 @@ def render(services: tuple[ServiceManifest, ...]) -> str:
         "|---|---|---|---|",
     ]
     for t in keys.TOPICS:
-        if t is keys.HEALTH:
+        if t in (keys.HEALTH, keys.PARAMS_CHANGED):
             continue
         pubs = [s for s in services if t in s.publishes]
         subs = [s for s in services if t in s.subscribes]
@@ -44,7 +44,13 @@ def render(services: tuple[ServiceManifest, ...]) -> str:
     rows.append(
         f"| `{_template(keys.PARAMS)}`, `{_template(keys.PARAMS_SET)}` (queryables) | "
         f"{request.__name__} → {reply.__name__} | query | every service → console, "
-        "`hyperpalm param` |"
+        "`hyperpalm param`, modes (the gait's) |"
+    )
+    changed = keys.PARAMS_CHANGED
+    readers = [s for s in services if changed in s.subscribes]
+    rows.append(
+        f"| `{_template(changed.name)}` | {changed.message.__name__} | {changed.kind} | "
+        f"every service, after a live set → {_names(readers)} |"
     )
     readers = [s for s in services if keys.HEALTH in s.subscribes]
     rows.append(

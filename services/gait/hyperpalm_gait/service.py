@@ -13,16 +13,17 @@ import logging
 import os
 import re
 import socket
+from typing import ClassVar
 
 import numpy as np
 
 from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_robot.balance import Balance, Measured, measured_from
-from hyperpalm_robot.gait import GaitParams
-from hyperpalm_robot.gait_controller import GaitController
+from hyperpalm_robot.gait_tuning import GaitTuning
 from hyperpalm_robot.small_arrays import clip_scalar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.service import Service, run_service
+from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
     BodyCommand,
     HealthStatus,
@@ -41,17 +42,25 @@ def default_commander() -> str:
     return f"gait-{host}-{os.getpid()}"
 
 
-def params_from(settings: GaitSettings) -> GaitParams:
-    return GaitParams(
-        period_s=settings.period_s,
-        duty=settings.duty,
-        step_height_m=settings.step_height_m,
-        max_vx_mps=settings.max_vx_mps,
-        max_vy_mps=settings.max_vy_mps,
-        max_yaw_rate_rps=settings.max_yaw_rate_rps,
-        accel_mps2=settings.accel_mps2,
-        yaw_accel_rps2=settings.yaw_accel_rps2,
-    )
+def tuning_from(settings: GaitSettings) -> GaitTuning:
+    """The controller's numbers from the settings (the same names)."""
+    return GaitTuning.from_values(settings.model_dump())
+
+
+LIVE_SETTINGS = (
+    "max_vx_mps",
+    "max_vy_mps",
+    "max_yaw_rate_rps",
+    "accel_mps2",
+    "yaw_accel_rps2",
+    "pose_rate_mps",
+    "pose_rate_rps",
+    "walk_tilt_rad",
+)
+"""What the operator may tune while it walks: the velocity envelope, the slews and the walking
+tilt cap, which take effect from the next step with no jump. The trot's timing and step shape
+(a foot in the air would jump), the walk reach, the joint speed cap and the balance need a
+restart."""
 
 
 REALTIME_PRIORITY = 20
@@ -65,19 +74,14 @@ class GaitService(Service):
     name = "gait"
     rate_hz = 100.0
     tick_on_input = True  # a new command is obeyed at once, not at the next 10 ms tick
+    live_settings: ClassVar[tuple[str, ...]] = LIVE_SETTINGS
 
     def __init__(self, bus: Bus, settings: GaitSettings | None = None) -> None:
         super().__init__(bus)
         self.settings = settings or GaitSettings()
         self.commander = self.settings.commander or default_commander()
-        self.controller = GaitController(
-            params_from(self.settings),
-            pose_rate_mps=self.settings.pose_rate_mps,
-            pose_rate_rps=self.settings.pose_rate_rps,
-            walk_reach_m=self.settings.walk_reach_m,
-            speed_fraction=self.settings.joint_speed_fraction,
-            walk_tilt_rad=self.settings.walk_tilt_rad,
-            balance=Balance() if self.settings.balance else None,
+        self.controller = tuning_from(self.settings).controller(
+            Balance() if self.settings.balance else None
         )
         # A slot per sender, so a flood from one cannot starve the commander in force.
         self._commands = bus.latest_by_source(keys.BODY_COMMAND)
@@ -111,6 +115,12 @@ class GaitService(Service):
         """How many times a command ran out without a successor."""
         self.refused = 0
         """Commands ignored as stale, replayed or out of order."""
+
+    def apply_settings(self, new: HyperpalmSettings) -> None:
+        """A live set, between two ticks: the walk goes on under the new limits and slews."""
+        assert isinstance(new, GaitSettings)
+        self.settings = new
+        tuning_from(new).apply(self.controller)
 
     def _fresh(self, cmd: BodyCommand, now_ns: int) -> bool:
         """Whether a command is newer than the last one from its sender, and not too old."""

@@ -1,7 +1,9 @@
-"""The gait service on a MemoryBus: targets every tick, TTL, stop, commander and stamps."""
+"""The gait service on a MemoryBus: targets every tick, TTL, stop, commander, stamps and live
+settings."""
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -12,6 +14,7 @@ from hyperpalm_gait.settings import GaitSettings
 from hyperpalm_robot.description import ROBOT
 from hyperpalm_robot.kinematics import standing_angles
 from hyperpalm_runtime.bus import MemoryBus
+from hyperpalm_runtime.params import ParamServer
 from hyperpalm_schemas import (
     BodyCommand,
     Header,
@@ -19,8 +22,11 @@ from hyperpalm_schemas import (
     InputSource,
     JointStates,
     JointTargets,
+    ParamReply,
+    ParamRequest,
     SafetyLayer,
     SafetyState,
+    encode,
     keys,
 )
 
@@ -423,3 +429,44 @@ def test_targets_say_which_camera_source_the_command_came_from() -> None:
     assert rig.tick().input_source is InputSource.NONE
     out = rig.tick(vx_mps=0.1, input_source=InputSource.SYNTHETIC)
     assert out.input_source is InputSource.SYNTHETIC
+
+
+# --- live settings: a set between two ticks changes the walk from the next step -------
+
+
+def set_param(rig: Rig, name: str, value: object) -> ParamReply:
+    """What the runner does with a set from the bus: queue it, apply it at the tick boundary."""
+    server = ParamServer(rig.service)
+    got: list[ParamReply] = []
+    request = ParamRequest(
+        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
+    )
+    server.on_set(encode(request), got.append)
+    server.apply_pending()
+    (reply,) = got
+    return reply
+
+
+def test_a_lower_speed_limit_slows_the_walk_in_progress() -> None:
+    rig = Rig()
+    rig.tick(100, vx_mps=0.3)
+    c = rig.service.controller
+    assert c.gait.velocity[0] > 0.29
+    reply = set_param(rig, "max_vx_mps", 0.1)
+    assert reply.ok and reply.values_json == {"max_vx_mps": "0.1"}
+    (notice,) = rig.bus.messages(keys.PARAMS_CHANGED)  # announced, with every setting
+    assert notice.service == "gait" and notice.values_json["max_vx_mps"] == "0.1"
+    phase = c.gait.phase
+    rig.tick(1, vx_mps=0.3)
+    assert c.walking and abs(c.gait.phase - phase) < 0.05  # walks on: no stand-up
+    assert c.gait.velocity[0] > 0.29 - 0.6 * 0.011  # slowing at the gait's deceleration
+    rig.tick(100, vx_mps=0.3)
+    assert c.gait.velocity[0] == 0.1 and rig.service.settings.max_vx_mps == 0.1
+
+
+def test_the_trot_timing_is_read_at_start_only() -> None:
+    rig = Rig()
+    reply = set_param(rig, "period_s", 0.5)
+    assert not reply.ok and "read at start only" in reply.error
+    assert rig.service.controller.gait.params.period_s == 0.36
+    assert not rig.bus.messages(keys.PARAMS_CHANGED)

@@ -15,6 +15,7 @@ MANIFEST = ServiceManifest(
         keys.HAND_POSE,
         keys.SAFETY_STATE,
         keys.PREVIEW_CONFIRM,
+        keys.PARAMS_CHANGED,
     ),
     publishes=(keys.MODE_STATE, keys.BODY_COMMAND, keys.PREVIEW),
     serves=(keys.MODES_QUERY,),

@@ -13,6 +13,7 @@ import time
 from typing import ClassVar
 
 from hyperpalm_modes.clutch import Clutch, Drive, Stop
+from hyperpalm_modes.gait_settings import GaitSettingsWatch
 from hyperpalm_modes.lookahead import Lookahead, PathJob, PathWorker
 from hyperpalm_modes.mapping import Mapper
 from hyperpalm_modes.pairing import Pairer
@@ -75,10 +76,13 @@ class ModesService(Service):
         settings: ModesSettings | None = None,
         probe_clock: bool = True,
         preview_thread: bool = True,
+        ask_gait: bool = True,
     ) -> None:
         """``probe_clock``: measure the clock offset to the robot on a thread (off in unit
         tests, which call ``probe_clock_once``). ``preview_thread``: predict the body path on
-        a thread (off in unit tests: the tick predicts, and publishes at once)."""
+        a thread (off in unit tests: the tick predicts, and publishes at once). ``ask_gait``:
+        ask the gait for its settings on a thread (off in unit tests, which call
+        ``gait.ask_once``); their live changes are followed either way."""
         super().__init__(bus)
         s = self.s = settings or ModesSettings()
         self.settings = s
@@ -90,6 +94,7 @@ class ModesService(Service):
         self._robot = bus.events(keys.SAFETY_STATE, maxlen=64, wake=False)
         self._confirms = bus.events(keys.PREVIEW_CONFIRM, maxlen=8)
         self.lookahead = Lookahead()
+        self.gait = GaitSettingsWatch(bus)
         self._next_preview_ns = 0
         self._was_holding = False
         self._worker = PathWorker(self._publish_preview) if preview_thread else None
@@ -108,6 +113,8 @@ class ModesService(Service):
         self._stop = threading.Event()
         if probe_clock:
             threading.Thread(target=self._probe_clock_loop, name="clock-probe", daemon=True).start()
+        if ask_gait:
+            threading.Thread(target=self._ask_gait_loop, name="gait-params", daemon=True).start()
 
     @property
     def state(self) -> State:
@@ -130,6 +137,17 @@ class ModesService(Service):
             except Exception as exc:  # the bus closing at shutdown, or a transient error
                 log.debug("clock probe failed: %s", exc)
                 time.sleep(self.s.clock_period_s)
+
+    def _ask_gait_loop(self) -> None:
+        """At once, then every ``gait_params_period_s`` (every second until it answers)."""
+        wait = 0.0
+        while not self._stop.wait(wait):
+            try:
+                heard = self.gait.ask_once()
+            except Exception as exc:  # the bus closing at shutdown, or a transient error
+                log.debug("asking the gait for its settings failed: %s", exc)
+                heard = False
+            wait = self.s.gait_params_period_s if heard else min(1.0, self.s.gait_params_period_s)
 
     def close(self) -> None:
         self._stop.set()
@@ -186,6 +204,10 @@ class ModesService(Service):
         ):
             out = clutch.hold()
         self._publish(out, now_ns)
+        tuning = self.gait.take()
+        if tuning is not None:  # the gait's live settings: the preview predicts with them
+            self.lookahead.predictor.retune(tuning)
+            log.info("preview follows the gait's settings: %s", tuning)
         self.lookahead.follow(clutch.commanded, dt)
         self._preview(now_ns)
         blocked = clutch.interlock.blocked(now_ns) or clutch.refused
@@ -295,7 +317,8 @@ class ModesService(Service):
         if unsafe:
             return HealthStatus.DEGRADED, f"{self.state}: cannot drive: {unsafe}; {measures}"
         blocked = f"; cannot engage: {self._blocked}" if self._blocked else ""
-        detail = f"{self.state}{blocked}; {measures}; unpaired poses {self.pairer.unpaired}"
+        gait = "gait settings " + ("from the gait" if self.gait.heard else "not heard: defaults")
+        detail = f"{self.state}{blocked}; {measures}; unpaired poses {self.pairer.unpaired}; {gait}"
         return HealthStatus.OK, detail
 
 

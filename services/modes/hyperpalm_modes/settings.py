@@ -117,6 +117,13 @@ class ModesSettings(HyperpalmSettings):
     preview_still_m: float = Field(
         default=0.015, gt=0.0, le=0.1, description="'still': the hand stays within this of rest"
     )
+    gait_params_period_s: float = Field(
+        default=5.0,
+        gt=0.0,
+        le=60.0,
+        description="how often the gait is asked for its settings, which the preview predicts "
+        "with (each live change of them is followed at once)",
+    )
     preview_still_rad: float = Field(
         default=0.1, gt=0.0, le=0.5, description="'still': and turns no more than this"
     )

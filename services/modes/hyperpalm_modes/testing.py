@@ -88,7 +88,9 @@ class Rig:
     def make(cls, **overrides: Any) -> Rig:
         s = ModesSettings(**overrides)
         bus = MemoryBus("hp1")
-        rig = cls(s, bus, ModesService(bus, s, probe_clock=False, preview_thread=False))
+        rig = cls(
+            s, bus, ModesService(bus, s, probe_clock=False, preview_thread=False, ask_gait=False)
+        )
         rig.tick()
         rig.take()
         return rig
