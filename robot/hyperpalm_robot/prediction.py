@@ -42,8 +42,8 @@ class BodyPredictor:
         self, controller: GaitController | None = None, robot: RobotDescription = ROBOT
     ) -> None:
         """``controller``: one built as the gait builds its own (``GaitTuning.controller``
-        with the gait's settings); the defaults are the gait's defaults. It must have no balance feedback: a prediction has
-        no measured body to close the loop on."""
+        with the gait's settings); the defaults are the gait's defaults. Its balance feedback
+        is dropped: a prediction has no measured body to close the loop on."""
         self.robot = robot
         self._fresh = controller or GaitController(robot=robot)
         self._fresh.balance = None
