@@ -10,14 +10,9 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 pytest.importorskip("mujoco")
 
-from hyperpalm_gait.prediction_check import COMMANDS, compare
+from hyperpalm_gait.prediction_check import ANGLE_DEG, COMMANDS, POSITION_MM, compare
 
 pytestmark = pytest.mark.slow
-POSITION_MM = 35.0
-"""Over 1.5 s: the sim walks 5-10 % off the commanded speed (feet slip, the balance feedback
-steps under the body), about 20 mm of a 270 mm walk; the prediction has no physics."""
-ANGLE_DEG = 9.0
-"""The trot rocks the body by a few degrees each step, which the prediction leaves out."""
 
 
 @pytest.mark.parametrize(("name", "fields"), COMMANDS, ids=[c[0] for c in COMMANDS])

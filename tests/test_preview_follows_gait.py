@@ -1,0 +1,160 @@
+"""The command preview predicts with the gait's settings as the gait has them: those it started
+with, and each one changed while it runs (a live parameter), learned over the bus; and what it
+shows when the operator confirms is where the MuJoCo robot walked by that gait then goes.
+
+Modes and the gait each sit on their own bus, as on the operator PC and the robot; what Zenoh
+would carry between them is forwarded here: the gait's parameter answers and change notices to
+modes, modes' body commands to the gait, re-timed to the sim's clock as ``hyperpalm replay``
+re-times a recording.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from hyperpalm_gait.service import GaitService
+from hyperpalm_gait.settings import GaitSettings
+from hyperpalm_modes.service import ModesService
+from hyperpalm_modes.settings import ModesSettings
+from hyperpalm_modes.testing import L, Rig
+from hyperpalm_runtime.bus import MemoryBus
+from hyperpalm_runtime.params import ParamServer
+from hyperpalm_schemas import (
+    BodyCommand,
+    CommandPreview,
+    GestureLabel,
+    Header,
+    ParamReply,
+    ParamRequest,
+    PreviewConfirm,
+    encode,
+    keys,
+)
+
+FWD = (0.0, 0.0, 0.35)  # 15 cm towards the camera: modes asks for its 0.3 m/s
+FWD2 = (0.0, 0.0, 0.32)  # 3 cm further: a hand that is not still (so only a confirm releases)
+
+
+def modes_rig(bus: MemoryBus) -> Rig:
+    s = ModesSettings(preview=True)
+    rig = Rig(s, bus, ModesService(bus, s, probe_clock=False, preview_thread=False, ask_gait=False))
+    rig.tick()
+    rig.take()
+    return rig
+
+
+def live_set(server: ParamServer, name: str, value: object) -> ParamReply:
+    """A set from the operator, as the gait's runner applies it at a tick boundary."""
+    got: list[ParamReply] = []
+    request = ParamRequest(header=Header.make("operator", 1), name=name, value_json=json.dumps(value))
+    server.on_set(encode(request), got.append)
+    server.apply_pending()
+    (reply,) = got
+    assert reply.ok, reply.error
+    return reply
+
+
+def end_speed(p: CommandPreview) -> float:
+    """The path's forward speed over its last 0.3 s."""
+    k = round(0.3 / p.dt_s)
+    return (p.positions_m[-1][0] - p.positions_m[-1 - k][0]) / (k * p.dt_s)
+
+
+def newest_preview(rig: Rig) -> CommandPreview:
+    return rig.bus.messages(keys.PREVIEW)[-1]
+
+
+def test_the_preview_uses_the_gaits_settings_from_start_and_each_live_change() -> None:
+    bus = MemoryBus("hp1")  # one bus: the ask and the notice go through the real codec
+    gait = GaitService(bus, GaitSettings(max_vx_mps=0.25))  # a config off the defaults
+    server = ParamServer(gait)
+    server.declare()
+    rig = modes_rig(bus)
+    assert rig.svc.gait.ask_once()  # what the modes service's thread does at start
+    rig.engage()
+    for i in range(20):
+        rig.step(L.OPEN, pos=FWD if i % 2 else FWD2)
+    shown = newest_preview(rig)
+    assert shown.holding and shown.vx_mps == pytest.approx(0.3)  # modes' own limit
+    assert end_speed(shown) == pytest.approx(0.25, abs=1e-3)  # the gait's, as it started
+
+    live_set(server, "max_vx_mps", 0.1)
+    live_set(server, "accel_mps2", 0.2)
+    for i in range(10):
+        rig.step(L.OPEN, pos=FWD if i % 2 else FWD2)
+    slower = newest_preview(rig)
+    assert end_speed(slower) == pytest.approx(0.1, abs=1e-3)
+    # The ramp at 0.2 m/s² takes 0.5 s to reach 0.1 m/s: 0.1 * (1.5 - 0.25) = 0.125 m.
+    assert slower.positions_m[-1][0] == pytest.approx(0.125, abs=0.01)
+    assert "gait settings from the gait" in rig.svc.health()[1]
+
+
+@pytest.mark.slow
+def test_the_ghost_confirmed_after_a_live_change_is_where_the_sim_robot_goes() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    pytest.importorskip("mujoco")
+    from hyperpalm_gait.prediction_check import ANGLE_DEG, POSITION_MM, path_gap
+    from hyperpalm_gait.simloop import SimLoop
+    from hyperpalm_robot.prediction import BodyPredictor
+
+    loop = SimLoop()  # the robot: the gait (defaults) walking the MuJoCo model
+    server = ParamServer(loop.service)
+    server.declare()
+    rig = modes_rig(MemoryBus("hp1"))  # the operator PC
+    loop.bus.subscribe_raw(keys.PARAMS_CHANGED.pattern("hp1"), rig.bus.put_raw)
+    loop.run(1.0, stop=True)
+    seq = 0
+
+    def frame(label: GestureLabel, pos: tuple[float, float, float] = (0.0, 0.0, 0.5)) -> None:
+        """One camera frame into modes, then two modes ticks, each followed by two gait ticks
+        of the sim under the command modes sent last."""
+        nonlocal seq
+        rig.send(label, pos=pos)
+        for _ in range(2):
+            rig.tick()
+            cmds: list[BodyCommand] = rig.take()
+            if cmds:
+                seq += 1
+                header = Header(source="modes", seq=seq, stamp_ns=loop.now_ns)
+                loop.bus.publish(keys.BODY_COMMAND, cmds[-1].model_copy(update={"header": header}))
+            loop.run(0.02)
+
+    for label in (L.ONE, L.ONE, L.OPEN, L.OPEN):
+        frame(label)
+    # While the engagement is held, the operator slows the robot's walk and its ramp.
+    live_set(server, "max_vx_mps", 0.15)
+    live_set(server, "accel_mps2", 0.3)
+    for i in range(20):
+        frame(L.OPEN, FWD if i % 2 else FWD2)
+    shown = newest_preview(rig)
+    assert shown.holding and not loop.service.controller.walking
+    assert end_speed(shown) == pytest.approx(0.15, abs=1e-3)
+
+    p0, r0 = loop.sim.body_position(), loop.sim.body_rpy()
+    start = len(loop.trace.t)
+    confirm = PreviewConfirm(
+        header=Header.make("console", 1), confirm=True, engagement=shown.engagement
+    )
+    rig.bus.publish(keys.PREVIEW_CONFIRM, confirm)
+    for i in range(40):  # 1.6 s of the hand asking for the walk
+        frame(L.OPEN, FWD if i % 2 else FWD2)
+    assert not newest_preview(rig).holding and loop.service.controller.walking
+    _, pos, rpy = loop.trace.arrays()
+    every = round(shown.dt_s / loop.period_s)  # the sim's 10 ms ticks at the path's spacing
+    pos, rpy = pos[start - 1 :: every], rpy[start - 1 :: every]
+    path, path_rpy = np.array(shown.positions_m), np.array(shown.rpy_rad)
+    gap = path_gap("confirmed ghost", path, path_rpy, pos, rpy, p0, r0)
+    print(
+        f"ghost vs sim after a live change: worst gap {gap.position_mm:.1f} mm, "
+        f"{gap.angle_deg:.1f} deg over {gap.travel_mm:.0f} mm predicted"
+    )
+    assert gap.position_mm < POSITION_MM and gap.angle_deg < ANGLE_DEG
+    # The path with the gait's defaults would have been well off: the live settings matter.
+    stale = BodyPredictor().predict(np.array([0.3, 0.0, 0.0]), np.zeros(6), 1.5, shown.dt_s)
+    off = path_gap("defaults", stale.position, stale.rpy, pos, rpy, p0, r0)
+    print(f"the same with the gait's default settings: worst gap {off.position_mm:.1f} mm")
+    assert off.position_mm > 2 * POSITION_MM
