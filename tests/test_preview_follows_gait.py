@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+from typing import Any
 
 import numpy as np
 import pytest
@@ -50,7 +51,9 @@ def modes_rig(bus: MemoryBus) -> Rig:
 def live_set(server: ParamServer, name: str, value: object) -> ParamReply:
     """A set from the operator, as the gait's runner applies it at a tick boundary."""
     got: list[ParamReply] = []
-    request = ParamRequest(header=Header.make("operator", 1), name=name, value_json=json.dumps(value))
+    request = ParamRequest(
+        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
+    )
     server.on_set(encode(request), got.append)
     server.apply_pending()
     (reply,) = got
@@ -158,3 +161,68 @@ def test_the_ghost_confirmed_after_a_live_change_is_where_the_sim_robot_goes() -
     off = path_gap("defaults", stale.position, stale.rpy, pos, rpy, p0, r0)
     print(f"the same with the gait's default settings: worst gap {off.position_mm:.1f} mm")
     assert off.position_mm > 2 * POSITION_MM
+
+
+RELAXED: dict[str, Any] = {
+    "max_age_s": 0.5,
+    "max_origin_age_s": 0.6,
+    "hand_lost_timeout_s": 1.0,
+    "gesture_none_timeout_s": 1.0,
+    "min_input_hz": 4.0,
+    "max_latency_ms": 600.0,
+    "pair_wait_s": 0.3,
+}
+"""The interlock's bounds opened up for a loaded machine: these tests are about the preview and
+the bus, not this machine's speed."""
+
+
+@pytest.mark.integration
+def test_over_zenoh_the_preview_follows_a_gait_setting_changed_with_a_param_set() -> None:
+    """The gait and modes in their runners on loopback Zenoh, a scripted hand driving modes:
+    modes asks the gait for its settings at start, and a set from the operator's
+    ``ParamClient`` (what ``hyperpalm param set gait max_vx_mps 0.1`` sends) changes the path."""
+    import threading
+
+    from hyperpalm_modes.testing import HandPlayer
+    from hyperpalm_runtime.params import ParamClient
+    from hyperpalm_runtime.service import ServiceRunner
+    from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for
+    from hyperpalm_runtime.zenoh_bus import ZenohBus
+
+    with loopback_router() as endpoint:
+        buses = [ZenohBus(peer_settings(endpoint)) for _ in range(3)]
+        gait_bus, modes_bus, operator = buses
+        gait = GaitService(gait_bus, GaitSettings(max_vx_mps=0.25))
+        modes = ModesService(modes_bus, ModesSettings(preview=True, **RELAXED))
+        runners = [ServiceRunner(gait), ServiceRunner(modes)]
+        threads = [threading.Thread(target=r.run, daemon=True) for r in runners]
+        previews = operator.events(keys.PREVIEW, maxlen=1000, wake=False)
+        player = HandPlayer(operator)
+        try:
+            for t in threads:
+                t.start()
+            assert wait_for(lambda: operator.has_subscribers(keys.GESTURE.key("hp1")), 20)
+            player.start()
+            player.show(L.ONE)
+            assert wait_for(lambda: modes.state.phase.value == "armed", 20), modes.state
+            player.show(L.OPEN)
+            assert wait_for(lambda: modes.state.phase.value == "active", 20), modes.state
+            player.show(L.OPEN, FWD, wobble_m=0.03)
+
+            def shows(speed: float) -> bool:
+                held = [p for p in previews.drain() if p.holding and p.vx_mps > 0.29]
+                return bool(held) and abs(end_speed(held[-1]) - speed) < 2e-3
+
+            assert wait_for(lambda: shows(0.25), 30), "no held preview at the gait's 0.25 m/s"
+            reply = ParamClient(operator, source="operator").set("gait", "max_vx_mps", 0.1, 10)
+            assert reply is not None and reply.ok, reply
+            assert wait_for(lambda: shows(0.1), 30), "the preview did not follow the live set"
+            assert modes.state.phase.value == "active"  # still held: nothing moved meanwhile
+        finally:
+            player.stop()
+            for r in runners:
+                r.stop()
+            for t in threads:
+                t.join(5)
+            for b in buses:
+                b.close()

@@ -168,7 +168,12 @@ def test_each_set_that_took_effect_is_announced_with_every_setting(
     reply = client.set("toy", "high", 2.0)
     assert reply is not None and reply.ok
     got: list[object] = []
-    assert wait_for(lambda: bool(got.extend(changed.drain()) or got), timeout_s=10)
+
+    def announced() -> bool:
+        got.extend(changed.drain())
+        return bool(got)
+
+    assert wait_for(announced, timeout_s=10)
     (notice,) = got  # the refused set announced nothing
     assert isinstance(notice, type(reply)) and notice.service == "toy" and notice.ok
     assert notice.values_json["high"] == "2.0" and notice.values_json["gain"] == "1.0"

@@ -1,14 +1,17 @@
-"""Scripted gesture/pose input for the modes service on a MemoryBus, with a fake clock."""
+"""Scripted gesture/pose input for the modes service: on a MemoryBus with a fake clock, or on a
+live bus on the wall clock."""
 
 from __future__ import annotations
 
 import math
+import threading
+import time
 from dataclasses import dataclass
 from typing import Any
 
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
-from hyperpalm_runtime.bus import MemoryBus
+from hyperpalm_runtime.bus import Bus, MemoryBus
 from hyperpalm_schemas import (
     BodyCommand,
     Gesture,
@@ -20,6 +23,7 @@ from hyperpalm_schemas import (
     SafetyLayer,
     SafetyState,
     keys,
+    now_ns,
 )
 from hyperpalm_schemas.rotations import axis_angle_to_quat
 
@@ -174,3 +178,63 @@ class Rig:
 
 def moving(cmd: BodyCommand) -> bool:
     return (not cmd.stop) or any(v != 0.0 for v in (cmd.vx_mps, cmd.vy_mps, cmd.yaw_rate_rps))
+
+
+class HandPlayer:
+    """A scripted operator on a live bus, on the wall clock: a camera frame's gesture and hand
+    pose every ``period_s`` (stamped as if the pipeline took a few ms), and the servo bridge's
+    ready report every 0.5 s. ``show`` changes what the hand does from the next frame;
+    ``wobble_m`` moves it by that much towards the camera every other frame, so it is never
+    still (only a confirm releases a preview)."""
+
+    def __init__(self, bus: Bus, period_s: float = 0.04, lease_holder: str = "gait") -> None:
+        self.bus, self.period_s, self.lease_holder = bus, period_s, lease_holder
+        self._lock = threading.Lock()
+        self._label, self._pos, self._wobble = L.NONE, (0.0, 0.0, 0.5), 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="hand-player", daemon=True)
+        self.frames = 0
+
+    def start(self) -> HandPlayer:
+        self._thread.start()
+        return self
+
+    def show(
+        self,
+        label: GestureLabel,
+        pos: tuple[float, float, float] = (0.0, 0.0, 0.5),
+        wobble_m: float = 0.0,
+    ) -> None:
+        with self._lock:
+            self._label, self._pos, self._wobble = label, pos, wobble_m
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+    def _run(self) -> None:
+        next_ready = 0.0
+        while not self._stop.wait(self.period_s):
+            with self._lock:
+                label, (x, y, z), wobble = self._label, self._pos, self._wobble
+            now = now_ns()
+            if time.monotonic() >= next_ready:
+                next_ready = time.monotonic() + 0.5
+                self.bus.publish(
+                    keys.SAFETY_STATE,
+                    SafetyState(
+                        header=Header.make("servo_bridge", self.frames),
+                        estopped=False,
+                        torque_enabled=True,
+                        layer=SafetyLayer.NONE,
+                        lease_holder=self.lease_holder,
+                    ),
+                )
+            self.frames += 1
+            seq, origin = self.frames, now - 12_000_000
+            hand = label is not L.NONE
+            z -= wobble * (seq % 2)
+            self.bus.publish(keys.GESTURE, gesture_msg(seq, label, now - 6_000_000, origin, hand))
+            self.bus.publish(
+                keys.HAND_POSE, pose_msg(seq, now - 2_000_000, origin, (x, y, z), valid=hand)
+            )
