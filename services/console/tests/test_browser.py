@@ -18,18 +18,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
 from hyperpalm_console.testing import frame_messages, health, safety
 from hyperpalm_robot.kinematics import standing_angles
-from hyperpalm_robot.prediction import BodyPredictor
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.params import ParamClient
 from hyperpalm_runtime.testing import free_port, loopback_router, peer_env, peer_settings, wait_for
 from hyperpalm_runtime.zenoh_bus import ZenohBus
 from hyperpalm_schemas import (
-    CommandPreview,
+    GestureLabel,
     Header,
     HealthStatus,
     JointStates,
@@ -381,7 +379,13 @@ def test_estop_click_and_space_key_reach_the_bus(
 def stack(tmp_path: Path) -> Iterator[tuple[str, str, str, Path]]:
     """Router, the modes service and the console; yields (endpoint, robot, url, config)."""
     config = tmp_path / "hyperpalm.toml"
-    config.write_text("[modes]\nvy_gain = 2.0\n")
+    # The interlock's rate and latency bounds opened up: a scripted hand on a loaded machine
+    # drives modes here, and these tests are about the console, not this machine's speed.
+    config.write_text(
+        "[modes]\nvy_gain = 2.0\nmin_input_hz = 4.0\nmax_latency_ms = 600.0\n"
+        "max_age_s = 0.5\nmax_origin_age_s = 0.6\npair_wait_s = 0.3\n"
+        "hand_lost_timeout_s = 1.0\ngesture_none_timeout_s = 1.0\n"
+    )
     with loopback_router() as endpoint:
         robot = "hpp" + uuid.uuid4().hex[:6]
         env = peer_env(endpoint, robot) | {
@@ -455,44 +459,49 @@ def test_params_panel_sets_a_running_service_and_saves_the_config(
 # --- the command preview ---------------------------------------------------------------
 
 
-PREVIEW_PATH = BodyPredictor().predict(np.array([0.2, 0.0, 0.5]), np.zeros(6), 1.5, 0.05)
-"""A walk and turn predicted by the gait's code, as modes would send it."""
+class Robot:
+    """What the legs view needs from the robot: its joints at the stance, at 10 Hz."""
+
+    def __init__(self, bus: Bus) -> None:
+        self.bus, self.stop = bus, threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        stand = [float(q) for q in standing_angles()]
+        while not self.stop.wait(0.1):
+            self.bus.publish(
+                keys.JOINT_STATES,
+                JointStates(
+                    header=Header.make("servo_bridge", 1),
+                    positions_rad=stand,
+                    velocities_rps=[0.0] * 12,
+                    efforts_nm=[0.0] * 12,
+                    torque_enabled=True,
+                ),
+            )
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(timeout=5)
 
 
-def preview_stages(engagement: int) -> list[tuple[Any, Any, dict[str, str]]]:
-    """A held preview as modes publishes it, and joint states for the legs view it is drawn in,
-    freshly stamped."""
-    path = PREVIEW_PATH
-    stand = [float(q) for q in standing_angles()]
-    preview = CommandPreview(
-        header=Header.make("modes", 1),
-        preview=True,
-        holding=True,
-        engagement=engagement,
-        still_s=0.2,
-        vx_mps=0.2,
-        yaw_rate_rps=0.5,
-        dt_s=0.05,
-        positions_m=[(float(x), float(y), float(z)) for x, y, z in path.position],
-        rpy_rad=[(float(r), float(p), float(y)) for r, p, y in path.rpy],
-        joints_end_rad=[float(q) for q in path.joints_end],
+def phase_is(page: Any, phase: str) -> None:
+    page.wait_for_function(
+        f"document.getElementById('phase').textContent === {phase!r}", timeout=30_000
     )
-    joints = JointStates(
-        header=Header.make("servo_bridge", 1),
-        positions_rad=stand,
-        velocities_rps=[0.0] * 12,
-        efforts_nm=[0.0] * 12,
-        torque_enabled=True,
-    )
-    return [(keys.PREVIEW, preview, {}), (keys.JOINT_STATES, joints, {})]
 
 
 @pytest.mark.skipif(not HAVE_MODES, reason="hyperpalm_modes is not installed")
-def test_preview_toggle_ghost_path_and_confirm(
+def test_a_real_engagement_is_held_drawn_as_a_ghost_and_released_by_confirm(
     stack: tuple[str, str, str, Path], browser: Any
 ) -> None:
-    """The toggle switches the running modes service's preview on; a held preview is drawn as
-    a path and a ghost robot; Confirm sends a confirm naming the engagement shown."""
+    """The toggle switches the running modes service's preview on. A scripted hand then arms
+    (One), engages (Open) and asks for a walk; modes itself holds the engagement and publishes
+    its preview, which the page draws as a path and a ghost robot. Until CONFIRM every body
+    command modes sends stands still; the click releases the walk."""
+    from hyperpalm_modes.testing import HandPlayer
+
     endpoint, robot, url, _config = stack
     page = open_page(browser, url)
     page.wait_for_selector("#preview-toggle:not([disabled])", timeout=60_000)
@@ -507,24 +516,32 @@ def test_preview_toggle_ghost_path_and_confirm(
             return reply is not None and reply.values_json == {"preview": "true"}
 
         assert wait_for(switched_on, 30.0), "the toggle did not switch modes' preview on"
+        commands = bus.events(keys.BODY_COMMAND, maxlen=10_000, wake=False)
         confirms = bus.events(keys.PREVIEW_CONFIRM)
-        drawn = "document.getElementById('legs').dataset.ghost === '4'"
-        publish_until(bus, page, lambda: preview_stages(7), drawn)
-        assert page.get_attribute("#legs", "data-preview-points") == "31"
-        assert page.get_attribute("#preview-status", "data-holding") == "true"
-        assert "engagement 7" in page.text_content("#preview-status")
-        stop = threading.Event()
-
-        def keep_publishing() -> None:  # modes repeats its preview while it holds
-            while not stop.wait(0.2):
-                for topic, msg, params in preview_stages(7):
-                    bus.publish(topic, msg, **params)
-
-        repeater = threading.Thread(target=keep_publishing, daemon=True)
-        repeater.start()
+        assert wait_for(lambda: bus.has_subscribers(keys.GESTURE.key(robot)), 30.0)
+        legs, hand = Robot(bus), HandPlayer(bus).start()
         try:
+            hand.show(GestureLabel.ONE)
+            phase_is(page, "armed")
+            hand.show(GestureLabel.OPEN)
+            phase_is(page, "active")
+            hand.show(GestureLabel.OPEN, (0.0, 0.0, 0.35), wobble_m=0.03)  # forward, never still
+            page.wait_for_function(
+                "document.getElementById('legs').dataset.ghost === '4'"
+                " && document.getElementById('preview-status').dataset.holding === 'true'",
+                timeout=30_000,
+            )
+            assert page.get_attribute("#legs", "data-preview-points") == "31"  # 1.5 s at 50 ms
+            assert "engagement 1" in page.text_content("#preview-status")
+            page.wait_for_function(  # the path goes forward: modes' would-be walk
+                "document.getElementById('preview-cmd').textContent.includes('0.300')",
+                timeout=30_000,
+            )
+            held = commands.drain()
+            assert held and all(c.vx_mps == 0.0 for c in held), "moved before the confirm"
             ARTIFACTS.mkdir(parents=True, exist_ok=True)
-            page.locator("main").screenshot(path=str(ARTIFACTS / "console-preview.png"))
+            shot = {"x": 0, "y": 0, "width": 1500, "height": 1700}  # down to the legs view
+            page.screenshot(path=str(ARTIFACTS / "console-preview.png"), full_page=True, clip=shot)
             page.click("#preview-confirm", timeout=30_000)
             got: list[PreviewConfirm] = []
 
@@ -533,7 +550,14 @@ def test_preview_toggle_ghost_path_and_confirm(
                 return bool(got)
 
             assert wait_for(confirmed, 10.0), "CONFIRM sent no PreviewConfirm"
-            assert got[0].confirm and got[0].engagement == 7
+            assert got[0].confirm and got[0].engagement == 1
+            assert wait_for(lambda: any(c.vx_mps > 0.1 for c in commands.drain()), 15.0), (
+                "the confirmed walk never went out"
+            )
+            page.wait_for_function(
+                "document.getElementById('preview-status').dataset.holding === 'false'",
+                timeout=30_000,
+            )
         finally:
-            stop.set()
-            repeater.join(5)
+            hand.stop()
+            legs.close()
