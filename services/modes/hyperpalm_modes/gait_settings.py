@@ -31,7 +31,7 @@ class GaitSettingsWatch:
     """Follows the gait's settings; ``take`` gives the tuning when it changed."""
 
     def __init__(self, bus: Bus) -> None:
-        self.bus = bus
+        self._client = ParamClient(bus, source="modes")
         self._changed = bus.events(keys.PARAMS_CHANGED, maxlen=16, wake=False)
         self._lock = threading.Lock()
         self._asked: ParamReply | None = None
@@ -42,7 +42,7 @@ class GaitSettingsWatch:
 
     def ask_once(self, timeout_s: float = 1.0) -> bool:
         """Ask the gait for every setting (blocks: a thread's or a test's); True if answered."""
-        reply = ParamClient(self.bus, source="modes").get(GAIT, timeout_s=timeout_s)
+        reply = self._client.get(GAIT, timeout_s=timeout_s)
         if reply is None or not reply.ok or reply.service != GAIT:
             return False
         with self._lock:
