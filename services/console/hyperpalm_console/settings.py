@@ -31,8 +31,11 @@ class ConsoleSettings(HyperpalmSettings):
         "localhost and [::1] (JSON list or a,b)",
     )
     port: int = Field(default=8080, ge=0, le=65535, description="0 picks a free port")
-    state_hz: float = Field(default=15.0, gt=0.0, le=30.0, description="state pushes per second")
-    video_fps: float = Field(default=12.0, gt=0.0, le=30.0, description="frames/s per camera")
+    # What the open page costs the pipeline on a 2-core operator PC (hyperpalm bench --console,
+    # 40-60 s each, load 5-9): at 15 Hz / 12 fps Chromium took 49-55 % of a core and 14-26 % of
+    # the hand frames were dropped; at 8 / 8, 43 % and 0.9 %; at 4 / 4, 25 % and 0.3 %.
+    state_hz: float = Field(default=8.0, gt=0.0, le=30.0, description="state pushes per second")
+    video_fps: float = Field(default=8.0, gt=0.0, le=30.0, description="frames/s per camera")
     jpeg_quality: int = Field(default=70, ge=10, le=95, description="hand camera re-encoding")
     max_video_width: int = Field(default=640, ge=64, le=4096, description="downscale wider frames")
     overlay_wait_ms: float = Field(

@@ -20,9 +20,12 @@ const fmt = (v, d = 2) => (v === null || v === undefined || Number.isNaN(v)) ? "
 const deg = (rad) => rad * 180 / Math.PI;
 
 function setText(id, text) { const el = $(id); if (el.textContent !== String(text)) el.textContent = text; }
+// Markup only when it changed: an unchanged table then costs Chromium no style, layout or paint.
+const shownHtml = new Map();
+function setHtml(id, html) { if (shownHtml.get(id) !== html) { $(id).innerHTML = html; shownHtml.set(id, html); } }
 // Values are text from the bus, never markup: a script injected there would hold the token.
 function kvTable(id, rows) {
-  $(id).innerHTML = rows.map(([k, v]) => `<tr><th>${k}</th><td>${escapeHtml(v)}</td></tr>`).join("");
+  setHtml(id, rows.map(([k, v]) => `<tr><th>${k}</th><td>${escapeHtml(v)}</td></tr>`).join(""));
 }
 
 // --- connection -------------------------------------------------------------------------
@@ -35,7 +38,7 @@ function connect() {
   ws.onmessage = (ev) => {
     if (typeof ev.data === "string") {
       const msg = JSON.parse(ev.data);
-      if (msg.type === "state") { state = msg; render(); }
+      if (msg.type === "state") { state = msg; scheduleRender(); }
       else if (msg.type === "ack") onAck(msg);
     } else {
       showFrame(ev.data);
@@ -138,6 +141,19 @@ function staleClass(id, field) {
   $(id).classList.toggle("stale", age === undefined || age > state.stale_s * 1000);
 }
 
+// One render per animation frame however many states arrive, none while the tab is hidden (the
+// browser then runs no frames; it renders when shown again). The tables of figures for reading
+// (latency, services, live settings) refresh at most twice a second: at the state rate they were
+// most of the page's layout work, on the operator's CPU that the pipeline shares.
+let renderQueued = false, lastSlow = 0;
+const SLOW_MS = 500;
+function scheduleRender() {
+  if (renderQueued) return;
+  renderQueued = true;
+  requestAnimationFrame(() => { renderQueued = false; if (state) render(); });
+}
+document.addEventListener("visibilitychange", () => { if (!document.hidden && state) scheduleRender(); });
+
 function render() {
   const v = state.values;
   setText("robot", state.robot);
@@ -148,8 +164,8 @@ function render() {
   setText("gesture-raw", g ? g.raw_label : "–");
   setText("gesture-hand", g ? (g.hand_present ? "present" : "absent") : "–");
   $("gesture-conf-bar").style.width = g ? `${g.confidence * 100}%` : "0";
-  $("gesture-probs").innerHTML = g ? Object.entries(g.probabilities).map(([k, p]) =>
-    `<tr><td>${escapeHtml(k)}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "";
+  setHtml("gesture-probs", g ? Object.entries(g.probabilities).map(([k, p]) =>
+    `<tr><td>${escapeHtml(k)}</td><td>${fmt(p)}</td><td><div class="bar"><div style="width:${p * 100}%"></div></div></td></tr>`).join("") : "");
   staleClass("gesture-label", "gesture");
 
   // hyperpalm enrol's prompt: shown while it runs, and for 10 s after it ends
@@ -201,9 +217,13 @@ function render() {
   renderPreview(state.preview, state.params);
   drawLegs();
   renderJoints(v.joint_states);
-  renderLatency(state.latency);
-  renderServices(state.services);
-  renderParams(state.params);
+  const now = performance.now();
+  if (now - lastSlow >= SLOW_MS) {
+    lastSlow = now;
+    renderLatency(state.latency);
+    renderServices(state.services);
+    renderParams(state.params);
+  }
 }
 
 // Red when the operator cannot (or should not) drive: the modes service says why an Open
@@ -274,12 +294,12 @@ function renderJoints(j) {
   const b = state.values.body_state;
   setText("body-state", b ? `body z ${fmt(b.position_m[2], 3)} m · roll, pitch, yaw ${b.euler_deg.map((a) => fmt(a, 1)).join(", ")}°` +
     ` · ${fmt(Math.hypot(b.velocity_mps[0], b.velocity_mps[1]), 2)} m/s${b.fallen ? " · FALLEN" : ""}` : "");
-  if (!j) { $("joints").innerHTML = ""; return; }
+  if (!j) { setHtml("joints", ""); return; }
   const legs = ["fl", "fr", "rl", "rr"];
   const rows = legs.map((leg, i) => `<tr><th style="color:${LEG_COLOURS[leg]}">${leg}</th>` +
     [0, 1, 2].map((k) => `<td>${fmt(deg(j.positions_rad[3 * i + k]), 1)}°</td>`).join("") + "</tr>");
-  $("joints").innerHTML = `<tr><th></th><th>hip</th><th>upper</th><th>lower</th></tr>${rows.join("")}` +
-    `<tr><th>torque</th><td colspan="3">${j.torque_enabled ? "on" : "off"}</td></tr>`;
+  setHtml("joints", `<tr><th></th><th>hip</th><th>upper</th><th>lower</th></tr>${rows.join("")}` +
+    `<tr><th>torque</th><td colspan="3">${j.torque_enabled ? "on" : "off"}</td></tr>`);
 }
 
 // Body-frame point to a level frame, by the measured roll and pitch (yaw is left out: the
@@ -396,15 +416,15 @@ function renderLatency(lat) {
     const s = lat.robot_camera;
     rows.push(`<tr><td>robot camera</td><td class="muted">robot/camera/color</td><td>${fmt(s.last_ms, 1)}</td><td>${fmt(s.mean_ms, 1)}</td><td>${fmt(s.p95_ms, 1)}</td><td>–</td><td></td><td>${fmt(rates["robot/camera/color"], 1)}</td></tr>`);
   }
-  $("latency").innerHTML = "<tr><th>stage</th><th>key</th><th>last ms</th><th>mean ms</th><th>p95 ms</th><th>added ms</th><th>age ms</th><th>Hz</th></tr>" + rows.join("");
+  setHtml("latency", "<tr><th>stage</th><th>key</th><th>last ms</th><th>mean ms</th><th>p95 ms</th><th>added ms</th><th>age ms</th><th>Hz</th></tr>" + rows.join(""));
   const e = lat.end_to_end;
   setText("e2e", e ? `${fmt(e.mean_ms, 1)} ms mean (p95 ${fmt(e.p95_ms, 1)}) to ${e.stage}` : "–");
 }
 
 function renderServices(rows) {
-  $("services").innerHTML = "<tr><th>service</th><th>status</th><th>loop Hz</th><th>CPU s</th><th>RSS MB</th><th>malformed</th><th>detail</th></tr>" +
+  setHtml("services", "<tr><th>service</th><th>status</th><th>loop Hz</th><th>CPU s</th><th>RSS MB</th><th>malformed</th><th>detail</th></tr>" +
     rows.map((s) => `<tr data-service="${escapeHtml(s.service)}" data-status="${s.status}"><td><span class="dot ${s.status}"></span>${escapeHtml(s.service)}</td><td>${s.status}</td>` +
-      `<td>${fmt(s.tick_hz, 1)}</td><td>${fmt(s.cpu_s, 1)}</td><td>${fmt(s.rss_mb, 0)}</td><td>${s.malformed}</td><td class="muted">${escapeHtml(s.detail)}</td></tr>`).join("");
+      `<td>${fmt(s.tick_hz, 1)}</td><td>${fmt(s.cpu_s, 1)}</td><td>${fmt(s.rss_mb, 0)}</td><td>${s.malformed}</td><td class="muted">${escapeHtml(s.detail)}</td></tr>`).join(""));
 }
 
 // --- live settings ----------------------------------------------------------------------
