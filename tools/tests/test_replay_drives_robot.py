@@ -6,6 +6,7 @@ Slow (the whole pipeline, twice): about three minutes on a loaded two-core machi
 
 from __future__ import annotations
 
+import collections
 import json
 import re
 import subprocess
@@ -201,4 +202,7 @@ def test_replayed_colour_gives_the_same_gestures(
           f"in both, {same} the same ({same / max(1, len(common)):.1%})")  # fmt: skip
     assert len(common) >= 10  # a loaded machine: ~2 gestures a second from the replay
     assert same >= 0.9 * len(common)
-    assert {before[f] for f in common} == {after[f] for f in common}
+    # Every gesture the recording showed for more than a moment comes back from the replay; a
+    # single frame on a class boundary may tip the other way (1 of 581 once, under load).
+    held = {g for g in set(before.values()) if sum(before[f] == g for f in common) >= 3}
+    assert held <= {after[f] for f in common}, (held, collections.Counter(after.values()))
