@@ -150,20 +150,15 @@ def router_config(listen: list[str]) -> zenoh.Config:
 
 
 def _qos(robot: str, key: str) -> dict[str, Any]:
-    """Delivery by the topic's kind (``hyperpalm_schemas.keys.Topic``): events (e-stop, reset,
-    confirm) are never dropped and overtake the frames; states (safety and mode state) overtake
-    them too but are dropped rather than block a loop when a link stalls, since a heartbeat
-    follows; streams keep Zenoh's drop-when-congested, as a newer value follows."""
+    """Events (e-stop, resets, safety and mode state) must not be dropped under congestion and
+    overtake the frames; streams keep Zenoh's drop-when-congested, as a newer value follows."""
     topic = keys.topic_for_key(robot, key)
-    if topic is None or topic.kind == "stream":
-        return {}
-    block = topic.kind == "event"
-    return {
-        "congestion_control": (
-            zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
-        ),
-        "priority": zenoh.Priority.INTERACTIVE_HIGH,
-    }
+    if topic is not None and topic.kind == "event":
+        return {
+            "congestion_control": zenoh.CongestionControl.BLOCK,
+            "priority": zenoh.Priority.INTERACTIVE_HIGH,
+        }
+    return {}
 
 
 class ZenohBus(Bus):

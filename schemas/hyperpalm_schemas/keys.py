@@ -45,21 +45,14 @@ def check_chunk(value: str) -> str:
 class Topic(Generic[M]):
     """A key template and the one message type that may be sent on it.
 
-    ``kind`` sets how Zenoh delivers it (``hyperpalm_runtime.zenoh_bus``):
-
-    - ``stream``: a value at the sender's rate; dropped under congestion, a newer one follows.
-    - ``state``: a state sent on every change and as a heartbeat; at high priority, so it
-      overtakes the streams, but dropped rather than block the sender under congestion. A robot
-      loop must never wait for a stalled operator link (the robot's router would hold the
-      sender's other traffic, joint targets included, behind it), and the next heartbeat
-      repeats it.
-    - ``event``: a one-shot command (e-stop, reset, confirm) or prompt; at high priority and
-      never dropped: the sender waits for the link instead.
+    ``kind`` sets how Zenoh delivers it (``hyperpalm_runtime.zenoh_bus``): a ``stream`` is
+    dropped under congestion, as a newer value follows; an ``event`` (e-stop, reset, confirm,
+    safety and mode state) goes at high priority and is never dropped: its sender waits.
     """
 
     name: str
     message: type[M]
-    kind: Literal["stream", "state", "event"]
+    kind: Literal["stream", "event"]
     side: Literal["operator", "robot"]
     description: str
 
@@ -87,7 +80,7 @@ LANDMARKS = Topic("hand/landmarks", HandLandmarks, "stream", "operator", "21 Med
 GESTURE = Topic("hand/gesture", Gesture, "stream", "operator", "gesture label, probabilities")
 ENROL = Topic("hand/enrol", EnrolPrompt, "event", "operator", "enrolment prompt, progress")
 HAND_POSE = Topic("hand/pose", HandPose, "stream", "operator", "6D hand pose, camera frame")
-MODE_STATE = Topic("modes/state", ModeState, "state", "operator", "mode state machine")
+MODE_STATE = Topic("modes/state", ModeState, "event", "operator", "mode state machine")
 PREVIEW = Topic("modes/preview", CommandPreview, "stream", "operator", "predicted body path")
 PREVIEW_CONFIRM = Topic(
     "modes/preview/confirm", PreviewConfirm, "event", "operator", "release a previewed command"
@@ -99,7 +92,7 @@ BODY_STATE = Topic("robot/body_state", BodyState, "stream", "robot", "measured b
 ROBOT_CAMERA = Topic("robot/camera/color", ColorFrame, "stream", "robot", "robot front view, JPEG")
 ESTOP = Topic("safety/estop", EStop, "event", "robot", "latch the e-stop (anyone)")
 ESTOP_RESET = Topic("safety/estop_reset", EStopReset, "event", "robot", "clear it (operator)")
-SAFETY_STATE = Topic("safety/state", SafetyState, "state", "robot", "servo bridge safety chain")
+SAFETY_STATE = Topic("safety/state", SafetyState, "event", "robot", "servo bridge safety chain")
 HEALTH = Topic("health/{service}", Health, "stream", "operator", "per-service health, 1 Hz")
 PARAMS_CHANGED = Topic(
     "params/{service}/changed",

@@ -21,8 +21,8 @@ def test_short_soak_no_lost_safety_messages_no_growth() -> None:
     assert estop["latched"] == estop["sent"] and estop["reset_cleared"] == estop["sent"], estop
     bridge = out["bridge_messages"]
     assert isinstance(bridge, dict) and bridge["received"] > 1000
-    # One seq counter spans all the bridge's keys. Safety state goes out as a state (high
-    # priority, a heartbeat; every e-stop above latched); joint and body states are
+    # One seq counter spans all the bridge's keys. Safety state goes out as an event (never
+    # dropped under congestion; every e-stop above latched); joint and body states are
     # latest-value streams that Zenoh may drop when congested, a newer one following 10 ms later:
     # 30 of 12,218 (0.25 %) with a busy process beside CI, so 1 % is the bound here.
     assert bridge["missing_seq"] <= bridge["received"] // 100, bridge
