@@ -286,10 +286,17 @@ def cmd_up(args: argparse.Namespace) -> int:
     return 0
 
 
+DEMO_YAW_MAX_RAD = 0.15
+"""Modes' body-yaw limit in ``hyperpalm demo`` (0.3 by default): past it the body turns on the
+spot. The demo's photo hand yaws at most 25° while its pose stays trusted, which takes the body
+to 0.21 rad, so with the default limit the demo would never show Two's turn."""
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from hyperpalm_tools.demo_monitor import DemoMonitor
 
     env = {
+        "HYPERPALM_MODES_YAW_MAX": os.environ.get("HYPERPALM_MODES_YAW_MAX", str(DEMO_YAW_MAX_RAD)),
         "HYPERPALM_CAMERA_DRIVER": os.environ.get("HYPERPALM_CAMERA_DRIVER", "demo"),
         "HYPERPALM_SERVO_BRIDGE_DRIVER": os.environ.get("HYPERPALM_SERVO_BRIDGE_DRIVER", "sim"),
         "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
