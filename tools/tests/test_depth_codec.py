@@ -61,11 +61,15 @@ def test_smaller_than_zstd_on_sensor_like_depth() -> None:
     assert len(packed) < 0.75 * len(Z.compress(payload))
 
 
-@pytest.mark.skipif(not os.environ.get("HYPERPALM_DATA"), reason="needs HYPERPALM_DATA")
+SR305 = Path(os.environ.get("HYPERPALM_DATA", "/nonexistent")) / "depth" / "sr305"
+
+
+@pytest.mark.skipif(
+    not SR305.is_dir(), reason=f"needs the SR305 frames of HYPERPALM_DATA ({SR305})"
+)
 def test_real_sensor_frames_round_trip_and_shrink() -> None:
-    folder = Path(os.environ["HYPERPALM_DATA"]) / "depth" / "sr305"
-    paths = sorted(folder.glob("*/*.png"))
-    assert paths
+    paths = sorted(SR305.glob("*/*.png"))
+    assert paths, f"no frames in {SR305}"
     for path in paths:
         depth = np.asarray(cv2.imread(str(path), cv2.IMREAD_UNCHANGED), dtype=np.uint16)
         h, w = depth.shape
