@@ -10,7 +10,6 @@ re-times a recording.
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Any
 
@@ -24,15 +23,14 @@ from hyperpalm_modes.settings import ModesSettings
 from hyperpalm_modes.testing import L, Rig
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_runtime.params import ParamServer
+from hyperpalm_runtime.testing import apply_set
 from hyperpalm_schemas import (
     BodyCommand,
     CommandPreview,
     GestureLabel,
     Header,
     ParamReply,
-    ParamRequest,
     PreviewConfirm,
-    encode,
     keys,
 )
 
@@ -50,13 +48,7 @@ def modes_rig(bus: MemoryBus) -> Rig:
 
 def live_set(server: ParamServer, name: str, value: object) -> ParamReply:
     """A set from the operator, as the gait's runner applies it at a tick boundary."""
-    got: list[ParamReply] = []
-    request = ParamRequest(
-        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
-    )
-    server.on_set(encode(request), got.append)
-    server.apply_pending()
-    (reply,) = got
+    reply = apply_set(server, name, value)
     assert reply.ok, reply.error
     return reply
 

@@ -11,8 +11,10 @@ from collections.abc import Callable, Iterator
 
 import zenoh
 
+from hyperpalm_runtime.params import ParamServer
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_runtime.zenoh_bus import router_config
+from hyperpalm_schemas import Header, ParamReply, ParamRequest, encode
 
 
 def free_port() -> int:
@@ -55,3 +57,17 @@ def wait_for(
             return True
         time.sleep(period_s)
     return predicate()
+
+
+def apply_set(server: ParamServer, name: str, value: object) -> ParamReply:
+    """A live set as it reaches a service from the bus and as its runner applies it: queued by
+    the Zenoh callback (nothing applies there), applied at the tick boundary; the reply."""
+    got: list[ParamReply] = []
+    request = ParamRequest(
+        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
+    )
+    server.on_set(encode(request), got.append)
+    assert not got, got  # nothing applies inside the Zenoh callback
+    server.apply_pending()
+    (reply,) = got
+    return reply

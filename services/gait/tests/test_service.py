@@ -3,7 +3,6 @@ settings."""
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import numpy as np
@@ -15,6 +14,7 @@ from hyperpalm_robot.description import ROBOT
 from hyperpalm_robot.kinematics import standing_angles
 from hyperpalm_runtime.bus import MemoryBus
 from hyperpalm_runtime.params import ParamServer
+from hyperpalm_runtime.testing import apply_set
 from hyperpalm_schemas import (
     BodyCommand,
     Header,
@@ -23,10 +23,8 @@ from hyperpalm_schemas import (
     JointStates,
     JointTargets,
     ParamReply,
-    ParamRequest,
     SafetyLayer,
     SafetyState,
-    encode,
     keys,
 )
 
@@ -436,15 +434,7 @@ def test_targets_say_which_camera_source_the_command_came_from() -> None:
 
 def set_param(rig: Rig, name: str, value: object) -> ParamReply:
     """What the runner does with a set from the bus: queue it, apply it at the tick boundary."""
-    server = ParamServer(rig.service)
-    got: list[ParamReply] = []
-    request = ParamRequest(
-        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
-    )
-    server.on_set(encode(request), got.append)
-    server.apply_pending()
-    (reply,) = got
-    return reply
+    return apply_set(ParamServer(rig.service), name, value)
 
 
 def test_a_lower_speed_limit_slows_the_walk_in_progress() -> None:

@@ -3,29 +3,19 @@ while driving, without a restart; start-only settings are refused."""
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
 from hyperpalm_modes.testing import L, Rig
 from hyperpalm_runtime.params import ParamServer
-from hyperpalm_schemas import Header, ModePhase, ParamReply, ParamRequest, encode
+from hyperpalm_runtime.testing import apply_set
+from hyperpalm_schemas import ModePhase, ParamReply
 
 FWD = (0.0, 0.0, 0.35)  # 15 cm towards the camera from the default (0, 0, 0.5)
 
 
 def set_param(rig: Rig, name: str, value: object) -> ParamReply:
     """What the runner does with a set from the bus: queue it, apply it at the tick boundary."""
-    server = ParamServer(rig.svc)
-    got: list[ParamReply] = []
-    request = ParamRequest(
-        header=Header.make("operator", 1), name=name, value_json=json.dumps(value)
-    )
-    server.on_set(encode(request), got.append)
-    assert not got  # nothing applies inside the Zenoh callback
-    server.apply_pending()
-    (reply,) = got
-    return reply
+    return apply_set(ParamServer(rig.svc), name, value)
 
 
 def test_a_lower_speed_limit_takes_effect_while_driving() -> None:

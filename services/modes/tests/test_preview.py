@@ -10,14 +10,13 @@ import pytest
 
 from hyperpalm_modes.testing import L, Rig
 from hyperpalm_runtime.params import ParamServer
+from hyperpalm_runtime.testing import apply_set
 from hyperpalm_schemas import (
     BodyCommand,
     CommandPreview,
     Header,
     ModePhase,
-    ParamRequest,
     PreviewConfirm,
-    encode,
     keys,
 )
 
@@ -149,11 +148,7 @@ def test_without_preview_the_live_command_drives_and_its_path_goes_out() -> None
 
 def test_preview_switched_on_at_run_time_holds_the_next_engagement() -> None:
     rig = Rig.make()
-    server = ParamServer(rig.svc)
-    replies: list[object] = []
-    request = ParamRequest(header=Header.make("operator", 1), name="preview", value_json="true")
-    server.on_set(encode(request), replies.append)
-    server.apply_pending()
+    assert apply_set(ParamServer(rig.svc), "preview", True).ok
     assert json.loads(rig.svc.settings.model_dump_json())["preview"] is True
     rig.engage()
     unsteady(rig, 20)
