@@ -29,14 +29,17 @@ class OneEuro:
     def reset(self) -> None:
         self.x = self.dx = self.t = None
 
-    def __call__(self, x: F64, t_s: float) -> F64:
+    def __call__(self, x: F64, t_s: float, min_cutoff_hz: float | None = None) -> F64:
+        """The filtered value; ``min_cutoff_hz`` overrides the still-hand cut-off for this
+        sample (lower for a noisier measurement)."""
         if self.x is None or self.dx is None or self.t is None or t_s <= self.t:
             self.x, self.dx, self.t = x.copy(), np.zeros_like(x), t_s
             return x
         dt = t_s - self.t
         dx = (x - self.x) / dt
         self.dx = self.dx + _alpha(self.d_cutoff, dt) * (dx - self.dx)
-        cutoff = self.min_cutoff + self.beta * float(np.linalg.norm(self.dx))
+        base = self.min_cutoff if min_cutoff_hz is None else min_cutoff_hz
+        cutoff = base + self.beta * float(np.linalg.norm(self.dx))
         self.x = self.x + _alpha(cutoff, dt) * (x - self.x)
         self.t = t_s
         return self.x
@@ -53,9 +56,11 @@ class PoseFilter:
         self.pos.reset()
         self.rot.reset()
 
-    def __call__(self, position: F64, rotation: F64, t_s: float) -> tuple[F64, F64]:
+    def __call__(
+        self, position: F64, rotation: F64, t_s: float, rot_cutoff_hz: float | None = None
+    ) -> tuple[F64, F64]:
         q = matrix_to_quat(rotation)
         if self.rot.x is not None and np.dot(q, self.rot.x) < 0:
             q = -q
-        qf = self.rot(q, t_s)
+        qf = self.rot(q, t_s, rot_cutoff_hz)
         return self.pos(position, t_s), quat_to_matrix(qf / np.linalg.norm(qf))

@@ -28,10 +28,16 @@ from hyperpalm_pose.geometry import (
 from hyperpalm_pose.nodepth import estimate_without_depth
 from hyperpalm_pose.palm import knuckle_gap, palm_samples, patch_depth
 from hyperpalm_pose.registry import register
-from hyperpalm_pose.shapefit import fit_shape
+from hyperpalm_pose.shapefit import ShapeFit, ShapeTracker
 from hyperpalm_pose.windows import sample_windows
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.rotations import planar_rotation
+from hyperpalm_schemas.rotations import (
+    geodesic_deg,
+    matrix_to_rotvec,
+    planar_rotation,
+    quat_to_matrix,
+    rotvec_to_matrix,
+)
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
@@ -78,7 +84,17 @@ class RobustOptions:
     max_gap_mm: float = 12.0
     min_visible: float = 0.25
     """At least this share of the palm outline free of fingers in the image."""
-    """Median distance of the palm landmarks' own depth from the skin plane, at most."""
+    shape_fallback: bool = True
+    """Untrusted frames report the track's hand shape fitted to pixels and depth, turned by
+    the offset learned between it and the trusted frames, through the filter (else the
+    world landmarks' shape fitted alone)."""
+    shape_cutoff_hz: float = 1.0
+    """The filter's still-hand cut-off for those frames (their fit is noisier)."""
+    max_shape_deg: float = 12.0
+    """A trusted frame's rotation may differ this much from the shape fit (with the offset)."""
+    bias_frames: int = 60
+    shape_weight: float = 0.5
+    """A trusted frame's rotation is this much the shape fit's (with the offset)."""
 
 
 class RobustEstimator(PoseEstimator):
@@ -91,6 +107,7 @@ class RobustEstimator(PoseEstimator):
         self.filter = PoseFilter(self.o.min_cutoff_hz, self.o.beta_pos, self.o.beta_rot)
         self.nodepth_filter = PoseFilter(o.nodepth_cutoff_hz, o.nodepth_beta, o.beta_rot)
         self.gate = MotionGate()
+        self.shape = ShapeTracker()
         self.reset()
 
     def reset(self) -> None:
@@ -102,6 +119,9 @@ class RobustEstimator(PoseEstimator):
         self.filter.reset()
         self.nodepth_filter.reset()
         self.gate.reset()
+        self.shape.reset()
+        self._bias_sum = np.zeros((3, 3))
+        self._bias_n = 0
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
@@ -124,8 +144,10 @@ class RobustEstimator(PoseEstimator):
         plane = None
         if depth_m is not None and np.isfinite(uv).all():
             plane = self._plane(depth_m, uv, k)
-        if depth_m is None or plane is None:
+        if depth_m is None:
             return self.without_depth(uv, k, world_m, t_s)
+        if plane is None:
+            return self._palm_unseen(uv, depth_m, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
         palm_uv = uv[list(PALM)]
         rays = k.rays(palm_uv)
@@ -150,6 +172,9 @@ class RobustEstimator(PoseEstimator):
             rotation = frame_from_axes(pts[_M] - pts[_W], n)
             position = pts.mean(axis=0)
         inliers = int(keep.sum())
+        fit = self._shape_fit(uv, world_m, depth_m, k, z_ref)
+        bias = self._bias()
+        shape_deg = 0.0 if fit is None else geodesic_deg(rotation, fit.rotation @ bias)
         # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
         # depth at the palm landmarks themselves against the fitted skin plane.
         world_deg = world_normal_deg(n, world_m)
@@ -162,6 +187,7 @@ class RobustEstimator(PoseEstimator):
             and gap_mm <= o.max_gap_mm
             and inliers >= 4
             and self._visible >= o.min_visible
+            and shape_deg <= o.max_shape_deg
         )
         continuous, restarted = (
             self.gate.check(t_s, position, rotation) if geometry_ok else (False, False)
@@ -172,12 +198,16 @@ class RobustEstimator(PoseEstimator):
         if trusted:
             if local is not None:
                 self._learn(local, keep)
+            if fit is not None:
+                self._learn_bias(fit.rotation, rotation)
+                if o.shape_weight > 0:
+                    rotation = blend(rotation, fit.rotation @ self._bias(), o.shape_weight)
             if o.one_euro:
                 filtered, rotation = self.filter(position, rotation, t_s)
                 position = filtered if o.filter_position else position
             self._trusted = (position, rotation)
         else:
-            position, rotation = self._fallback(uv, world_m, depth_m, k, z_ref, position, rotation)
+            position, rotation = self._untrusted_pose(fit, t_s, position, rotation)
         quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
         quality = float(np.clip(quality, 0.35, 1.0))
         if not trusted:
@@ -191,6 +221,7 @@ class RobustEstimator(PoseEstimator):
             "knuckle_gap_mm": gap_mm,
             "palm_visible": self._visible,
             "continuous": float(continuous),
+            "shape_deg": shape_deg,
         }
         note = ""
         if not geometry_ok:
@@ -201,25 +232,76 @@ class RobustEstimator(PoseEstimator):
             position, rotation, quality, True, self.method, details, self.gate.track, note
         )
 
-    def _fallback(
-        self,
-        uv: F64,
-        world_m: F64 | None,
-        depth: np.ndarray,
-        k: Intrinsics,
-        z_ref: float,
-        position: F64,
-        rotation: F64,
+    def _untrusted_pose(
+        self, fit: ShapeFit | None, t_s: float, position: F64, rotation: F64
     ) -> tuple[F64, F64]:
-        """The best guess for a frame the checks did not trust (it will not drive): the world
-        landmarks fitted to the landmarks' depth, else the last trusted pose, else the raw one."""
-        if world_m is not None and np.isfinite(world_m).all():
-            fit = fit_shape(uv, world_m, depth, k, z_ref, self.o.band_m)
-            if fit is not None:
-                return fit[0], fit[1]
+        """The best guess for a frame the checks did not trust (it will not drive): the shape
+        fit turned by the learned offset, through the filter when it is a motion a hand could
+        have made since the filter's last pose, else the last trusted pose, else the raw one."""
+        o = self.o
+        if o.shape_fallback and fit is not None:
+            rotation = fit.rotation @ self._bias()
+            last = self.filter.rot.x
+            if o.one_euro and (last is None or self._possible_turn(rotation, t_s)):
+                rotation = self.filter(fit.position, rotation, t_s, o.shape_cutoff_hz)[1]
+            return fit.position, rotation
         if self._trusted is not None:
             return self._trusted
         return position, rotation
+
+    def _possible_turn(self, rotation: F64, t_s: float) -> bool:
+        lim = self.gate.limits
+        t_last = self.filter.rot.t
+        assert t_last is not None and self.filter.rot.x is not None
+        dt = min(max(t_s - t_last, 1.0 / 60.0), 0.5)
+        q = self.filter.rot.x
+        last = quat_to_matrix(q / np.linalg.norm(q))
+        return geodesic_deg(rotation, last) <= lim.max_turn_dps * dt + lim.slack_deg
+
+    def _palm_unseen(
+        self, uv: F64, depth: np.ndarray, k: Intrinsics, world_m: F64 | None, t_s: float
+    ) -> PoseResult | None:
+        """A depth frame with too little palm depth for a plane. With depth at the landmarks:
+        the shape fit, else the no-depth estimate, both held below the drive threshold (the
+        no-depth distance comes from hand size, not from the depth this track drives on).
+        With no depth on the hand at all it is a no-depth frame."""
+        z = patch_depth(depth, uv, 2, None, self.o.band_m)
+        if not (z > 0).any():
+            return self.without_depth(uv, k, world_m, t_s)
+        fit = self._shape_fit(uv, world_m, depth, k, float(np.median(z[z > 0])))
+        note = "palm hidden: too little depth on the palm"
+        if fit is not None:
+            position, rotation = self._untrusted_pose(fit, t_s, fit.position, fit.rotation)
+            return PoseResult(
+                position, rotation, UNTRUSTED_QUALITY, True, self.method,
+                {"palm_valid": 0.0}, self.gate.track, note,
+            )  # fmt: skip
+        res = self.without_depth(uv, k, world_m, t_s)
+        if res is None:
+            return None
+        return replace(res, quality=min(res.quality, UNTRUSTED_QUALITY), note=note)
+
+    def _shape_fit(
+        self, uv: F64, world_m: F64 | None, depth: np.ndarray, k: Intrinsics, z_ref: float
+    ) -> ShapeFit | None:
+        if world_m is None or not np.isfinite(world_m).all():
+            return None
+        return self.shape.fit(
+            uv, np.asarray(world_m, dtype=np.float64), depth, k, z_ref, self.o.band_m
+        )
+
+    def _bias(self) -> F64:
+        """The rotation (in hand axes) from the shape fit to the trusted frames, so untrusted
+        frames continue the trusted ones instead of jumping by the two methods' difference."""
+        if self._bias_n == 0:
+            return np.eye(3)
+        u, _, vt = np.linalg.svd(self._bias_sum)
+        d = np.sign(np.linalg.det(u @ vt))
+        return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
+
+    def _learn_bias(self, shape_rotation: F64, rotation: F64) -> None:
+        self._bias_n = min(self._bias_n + 1, self.o.bias_frames)
+        self._bias_sum += (shape_rotation.T @ rotation - self._bias_sum) / self._bias_n
 
     def without_depth(
         self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
@@ -329,6 +411,11 @@ class RobustEstimator(PoseEstimator):
         upd = self.reference + (local - self.reference) / self.ref_count
         self.reference = np.where(keep[:, None], upd, self.reference)
         self.reference = self.reference - self.reference.mean(axis=0)
+
+
+def blend(a: F64, b: F64, w: float) -> F64:
+    """The rotation ``w`` of the way from ``a`` to ``b``."""
+    return np.asarray(rotvec_to_matrix(w * matrix_to_rotvec(b @ a.T)) @ a)
 
 
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
