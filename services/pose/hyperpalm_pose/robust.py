@@ -92,7 +92,10 @@ class RobustOptions:
     """The filter's still-hand cut-off for those frames (their fit is noisier)."""
     max_shape_deg: float = 12.0
     """A trusted frame's rotation may differ this much from the shape fit (with the offset)."""
-    bias_frames: int = 60
+    bias_frames: int = 90
+    bias_prior_frames: int = 60
+    """The offset starts at none, counted as this many frames: a few trusted frames (on a
+    hand that hides most of its palm) cannot turn all the others."""
     shape_weight: float = 0.5
     """A trusted frame's rotation is this much the shape fit's (with the offset)."""
 
@@ -120,8 +123,8 @@ class RobustEstimator(PoseEstimator):
         self.nodepth_filter.reset()
         self.gate.reset()
         self.shape.reset()
-        self._bias_sum = np.zeros((3, 3))
-        self._bias_n = 0
+        self._bias_sum = np.eye(3)
+        self._bias_n = self.o.bias_prior_frames
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
@@ -294,7 +297,7 @@ class RobustEstimator(PoseEstimator):
         """The rotation (in hand axes) from the shape fit to the trusted frames, so untrusted
         frames continue the trusted ones instead of jumping by the two methods' difference."""
         if self._bias_n == 0:
-            return np.eye(3)
+            return np.eye(3)  # (the sum starts at identity)
         u, _, vt = np.linalg.svd(self._bias_sum)
         d = np.sign(np.linalg.det(u @ vt))
         return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)

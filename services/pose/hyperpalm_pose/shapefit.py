@@ -37,8 +37,10 @@ class ShapeFitOptions:
     tukey: float = 3.0
     """Residuals beyond this many sd count for nothing (jumps, occluded landmarks)."""
     iterations: int = 5
-    template_frames: int = 15
-    """The track's shape is a running mean over about this many frames (fingers flex)."""
+    template_frames: int = 5
+    """The track's shape is a running mean over about this many frames: a longer one lags
+    the flexing fingers, and a fit to a lagging shape turns with them (15 frames: 2.5° RMSD
+    on the tuning runs, 5: 2.1°, 3: 2.15°)."""
     min_landmarks: int = 8
     """Landmarks with depth (and agreeing pixels) needed for a fit."""
 
