@@ -20,7 +20,6 @@ import numpy as np
 from hyperpalm_pose.geometry import F64, kabsch, palm_frame
 from hyperpalm_pose.palm import patch_depth
 from hyperpalm_schemas.camera_model import Intrinsics
-from hyperpalm_schemas.rotations import rotvec_to_matrix
 
 SURFACE_M = np.array([12, 12, 9, 8, 7] + [11, 8, 8, 7] * 4, dtype=np.float64) / 1000
 """How far in front of each joint centre the camera sees skin (wrist, thumb, then each finger's
@@ -114,13 +113,21 @@ def fit_pose(
     shape: F64, uv: F64, z: F64, k: Intrinsics, r0: F64, o: ShapeFitOptions
 ) -> tuple[F64, F64, float, int] | None:
     """(R, t, s, depth inliers) with s R shape + t the joints: pixels and depth (0 = none) of
-    the 21 landmarks, starting from rotation ``r0`` (the world landmarks' own)."""
+    the 21 landmarks, starting from rotation ``r0`` (the world landmarks' own).
+
+    Residuals in units of their sd: the pixel (u, v) and the depth of the skin in front of
+    the joint; Tukey weights, wide in the first two iterations (the start may be ~10° off)."""
+    n = len(shape)
     ok = z > 0
     off = SURFACE_M
     rays = k.rays(uv)
     r, s = r0, 1.0
     a = shape @ r.T
     t = np.median(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok], axis=0)
+    jac = np.zeros((3 * n, 7))
+    res = np.zeros(3 * n)
+    ju, jv, jz = jac[:n], jac[n : 2 * n], jac[2 * n :]
+    fu, fv, sz = k.fx / o.pixel_sd_px, k.fy / o.pixel_sd_px, 1.0 / o.depth_sd_m
     wz = ok.astype(np.float64)
     for it in range(o.iterations):
         a = s * shape @ r.T
@@ -128,28 +135,49 @@ def fit_pose(
         zc = x[:, 2]
         if (zc <= 0.05).any():
             return None
-        ru = (k.fx * x[:, 0] / zc + k.cx - uv[:, 0]) / o.pixel_sd_px
-        rv = (k.fy * x[:, 1] / zc + k.cy - uv[:, 1]) / o.pixel_sd_px
-        rz = np.where(ok, (zc - s * off - z) / o.depth_sd_m, 0.0)
-        c = o.tukey if it >= 2 else 3 * o.tukey  # wide first: the start may be ~10° off
-        wp = np.clip(1 - (np.hypot(ru, rv) / c) ** 2, 0, None)
-        wz = np.where(ok, np.clip(1 - (rz / c) ** 2, 0, None), 0.0)
-        # Jacobians in [rotation (left, 3), translation (3), log scale]: d(exp(w) a)/dw = -[a]x
-        zero = np.zeros(len(a))
-        dx = np.stack([zero, a[:, 2], -a[:, 1], np.ones_like(zero), zero, zero, a[:, 0]], 1)
-        dy = np.stack([-a[:, 2], zero, a[:, 0], zero, np.ones_like(zero), zero, a[:, 1]], 1)
-        dz = np.stack([a[:, 1], -a[:, 0], zero, zero, zero, np.ones_like(zero), a[:, 2]], 1)
-        du = k.fx * (dx / zc[:, None] - (x[:, 0] / zc**2)[:, None] * dz) / o.pixel_sd_px
-        dv = k.fy * (dy / zc[:, None] - (x[:, 1] / zc**2)[:, None] * dz) / o.pixel_sd_px
-        dd = dz.copy()
-        dd[:, 6] -= s * off
-        dd /= o.depth_sd_m
-        jac = np.concatenate([du * wp[:, None], dv * wp[:, None], dd * wz[:, None]])
-        res = np.concatenate([ru * wp, rv * wp, rz * wz])
-        # wp, wz are Tukey weights squared-rooted: (1 - e²)² as a weight on r²
-        h = jac.T @ jac + 1e-6 * np.eye(7)
-        step = np.linalg.solve(h, -jac.T @ res)
-        r = rotvec_to_matrix(step[:3]) @ r
+        iz = 1.0 / zc
+        pu, pv = x[:, 0] * iz, x[:, 1] * iz
+        ru = fu * pu + (k.cx - uv[:, 0]) / o.pixel_sd_px
+        rv = fv * pv + (k.cy - uv[:, 1]) / o.pixel_sd_px
+        rz = np.where(ok, (zc - s * off - z) * sz, 0.0)
+        c2 = (o.tukey if it >= 2 else 3 * o.tukey) ** 2
+        wp = np.maximum(1 - (ru * ru + rv * rv) / c2, 0.0)  # sqrt of Tukey's weight
+        wz = np.where(ok, np.maximum(1 - rz * rz / c2, 0.0), 0.0)
+        # Columns: rotation (left, d(exp(w) a)/dw = -[a]x), translation, log scale.
+        # dX = (0, a2, -a1, 1, 0, 0, a0), dY = (-a2, 0, a0, 0, 1, 0, a1),
+        # dZ = (a1, -a0, 0, 0, 0, 1, a2)
+        a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+        gu, gv = fu * iz * wp, fv * iz * wp  # d(u)/dX, d(v)/dY
+        hu, hv = -gu * pu, -gv * pv  # d(u)/dZ, d(v)/dZ
+        ju[:, 0] = hu * a1
+        ju[:, 1] = gu * a2 - hu * a0
+        ju[:, 2] = -gu * a1
+        ju[:, 3] = gu
+        ju[:, 5] = hu
+        ju[:, 6] = gu * a0 + hu * a2
+        jv[:, 0] = -gv * a2 + hv * a1
+        jv[:, 1] = -hv * a0
+        jv[:, 2] = gv * a0
+        jv[:, 4] = gv
+        jv[:, 5] = hv
+        jv[:, 6] = gv * a1 + hv * a2
+        gz = sz * wz
+        jz[:, 0] = gz * a1
+        jz[:, 1] = -gz * a0
+        jz[:, 5] = gz
+        jz[:, 6] = gz * (a2 - s * off)
+        res[:n], res[n : 2 * n], res[2 * n :] = ru * wp, rv * wp, rz * wz
+        step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(7), -jac.T @ res)
+        r = _rodrigues(step[:3]) @ r
         t = t + step[3:6]
-        s = s * float(np.exp(np.clip(step[6], -0.3, 0.3)))
+        s = s * float(np.exp(min(max(step[6], -0.3), 0.3)))
     return r, t, s, int((wz > 0).sum())
+
+
+def _rodrigues(v: F64) -> F64:
+    th = float(np.sqrt(v @ v))
+    if th < 1e-12:
+        return np.eye(3)
+    kx, ky, kz = v / th
+    km = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+    return np.eye(3) + np.sin(th) * km + (1 - np.cos(th)) * (km @ km)
