@@ -2,6 +2,8 @@
 
     .venv/bin/python services/pose/bench/many_hands.py --split held-out --n 180 --seed 2
     .venv/bin/python services/pose/bench/many_hands.py --split tune --n 60 --seed 1
+    .venv/bin/python services/pose/bench/many_hands.py --split tune --n 12 --seed 1 \
+        --gestures Two,Three --axes roll,pitch,yaw    # a quick look at curled hands
 
 One photographed hand per trajectory (``sim/many_hands.py``), the axes in turn. Prints, per
 method: RMSD over all trajectories (linear mm over x/y/z runs, angular deg over the rotation
@@ -23,6 +25,7 @@ from hyperpalm_pose.paper import PaperEstimator
 from hyperpalm_pose.robust import RobustEstimator
 from hyperpalm_pose.sim.many_hands import Makers, ManyHands, Run, cases, run_case, summary
 from hyperpalm_pose.sim.real_hands import split
+from hyperpalm_pose.sim.ur3 import AXES
 
 MAKERS: Makers = {
     "paper": (PaperEstimator, "centroid", True),
@@ -56,13 +59,18 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=180, help="trajectories (one hand each)")
     ap.add_argument("--seed", type=int, default=2)
     ap.add_argument("--json", type=Path, help="also write per-trajectory figures here")
+    ap.add_argument("--gestures", help="only hands showing these (comma-separated, e.g. Two,One)")
+    ap.add_argument("--axes", help="only these axes in turn (comma-separated, e.g. roll,pitch)")
     args = ap.parse_args()
     hands = split(held_out=args.split == "held-out")
+    if args.gestures:
+        hands = [h for h in hands if h.gesture in args.gestures.split(",")]
     e = ManyHands()
     runs: dict[str, list[Run]] = {name: [] for name in MAKERS}
     rows: list[dict[str, Any]] = []
     started = time.time()
-    for i, case in enumerate(cases(hands, args.n, args.seed)):
+    axes = tuple(args.axes.split(",")) if args.axes else AXES
+    for i, case in enumerate(cases(hands, args.n, args.seed, axes)):
         out = run_case(MAKERS, case, e)
         row = {"axis": case.axis, "photo": case.hand.photo, "gesture": case.hand.gesture}
         for name, run in out.items():

@@ -85,11 +85,11 @@ class Frame:
     rotation: F64
 
 
-def cases(hands: list[RealHand], n: int, seed: int) -> list[Case]:
+def cases(hands: list[RealHand], n: int, seed: int, axes: tuple[str, ...] = AXES) -> list[Case]:
     """``n`` trajectories, the axes in turn, each with a different hand (drawn by ``seed``)."""
     rng = np.random.default_rng(seed)
     pick = rng.choice(len(hands), size=n, replace=n > len(hands))
-    return [Case(AXES[i % 6], hands[j], seed * 10_000 + i) for i, j in enumerate(pick)]
+    return [Case(axes[i % len(axes)], hands[j], seed * 10_000 + i) for i, j in enumerate(pick)]
 
 
 def frames(case: Case, e: ManyHands) -> Iterator[Frame]:
