@@ -167,7 +167,7 @@ def fit_pose(
         jz[:, 5] = gz
         jz[:, 6] = gz * (a2 - s * off)
         res[:n], res[n : 2 * n], res[2 * n :] = ru * wp, rv * wp, rz * wz
-        step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(7), -jac.T @ res)
+        step = np.asarray(np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(7), -jac.T @ res), np.float64)
         r = _rodrigues(step[:3]) @ r
         t = t + step[3:6]
         s = s * float(np.exp(min(max(step[6], -0.3), 0.3)))

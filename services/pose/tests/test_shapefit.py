@@ -61,7 +61,7 @@ def test_a_hidden_palm_follows_the_hand_but_never_drives(tilted_hand: PosedHand)
     est = create_estimator("robust")
     first = est.estimate(tilted_hand.uv, tilted_hand.depth, K, world_m=tilted_hand.world)
     assert first is not None and first.quality >= DRIVE_QUALITY
-    start = first.rotation
+    start, last = first.rotation, first.rotation
     for i in range(1, 16):
         turn = axis_rotation(2, np.radians(1.0 * i))
         hand = PosedHand(turn @ tilted_hand.rot, tilted_hand.pos)
@@ -69,8 +69,9 @@ def test_a_hidden_palm_follows_the_hand_but_never_drives(tilted_hand: PosedHand)
         res = est.estimate(hand.uv, palm_hidden(hand), K, world_m=world, stamp_s=i / 30)
         assert res is not None and res.has_depth
         assert res.quality < DRIVE_QUALITY and res.note
+        last = res.rotation
     # The turn since the last trusted frame is the hand's, not the world landmarks' error.
-    assert abs(geodesic_deg(res.rotation, start) - 15.0) < 3.0
+    assert abs(geodesic_deg(last, start) - 15.0) < 3.0
 
 
 def test_a_jump_never_drives_with_world_landmarks(tilted_hand: PosedHand) -> None:
