@@ -60,6 +60,15 @@ def test_no_drivable_frame_is_far_off_on_real_hand_shapes(
     assert robust["drivable"] > 0.5  # and most frames still drive
 
 
+def test_robust_meets_the_angular_goals_on_real_hand_shapes(
+    many_hands: dict[str, dict[str, float]],
+) -> None:
+    # Most of these hands curl fingers over the palm: the shape fit carries their frames.
+    robust = many_hands["robust"]
+    assert robust["angular_deg"] <= 2.5 and robust["worst_angular_deg"] <= 6.0
+    assert robust["linear_mm"] <= 3.0 and robust["worst_linear_mm"] <= 6.0
+
+
 def test_robust_beats_paper_and_no_depth_on_real_hand_shapes(
     many_hands: dict[str, dict[str, float]],
 ) -> None:
