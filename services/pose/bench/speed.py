@@ -48,15 +48,22 @@ def main() -> None:
     print(f"baseline (uint16 -> float32 metres, 640x480): {base_med:.3f} ms median")
     print("| estimator | median ms | p10 ms | x baseline | <= 2 ms |")
     print("|---|---|---|---|---|")
-    for method in ("paper", "robust"):
+    # The service passes MediaPipe's world landmarks with depth too (robust's checks and shape
+    # fit use them); without them robust skips the shape fit.
+    for method, name, world in (
+        ("paper", "paper", False),
+        ("robust", "robust (with world landmarks, as in the service)", True),
+        ("robust", "robust, no world landmarks", False),
+    ):
         est = create_estimator(method)
 
-        def run(i: int, e: PoseEstimator = est) -> object:
-            return e.estimate(hands[i % 8].uv, hands[i % 8].depth, D435)
+        def run(i: int, e: PoseEstimator = est, w: bool = world) -> object:
+            h = hands[i % 8]
+            return e.estimate(h.uv, h.depth, D435, world_m=h.world if w else None)
 
         med, p10 = timed(run)
         ok = "yes" if med <= 2.0 else "NO"
-        print(f"| {method} | {med:.2f} | {p10:.2f} | {med / base_med:.1f} | {ok} |")
+        print(f"| {name} | {med:.2f} | {p10:.2f} | {med / base_med:.1f} | {ok} |")
     est = create_estimator("robust")
     med, p10 = timed(
         lambda i: est.estimate(hands[i % 8].uv, None, D435, world_m=hands[i % 8].world)

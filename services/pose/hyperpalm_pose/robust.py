@@ -125,6 +125,7 @@ class RobustEstimator(PoseEstimator):
         self.shape.reset()
         self._bias_sum = np.eye(3)
         self._bias_n = self.o.bias_prior_frames
+        self._bias_rot = np.eye(3)
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
@@ -296,15 +297,14 @@ class RobustEstimator(PoseEstimator):
     def _bias(self) -> F64:
         """The rotation (in hand axes) from the shape fit to the trusted frames, so untrusted
         frames continue the trusted ones instead of jumping by the two methods' difference."""
-        if self._bias_n == 0:
-            return np.eye(3)  # (the sum starts at identity)
-        u, _, vt = np.linalg.svd(self._bias_sum)
-        d = np.sign(np.linalg.det(u @ vt))
-        return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
+        return self._bias_rot
 
     def _learn_bias(self, shape_rotation: F64, rotation: F64) -> None:
         self._bias_n = min(self._bias_n + 1, self.o.bias_frames)
         self._bias_sum += (shape_rotation.T @ rotation - self._bias_sum) / self._bias_n
+        u, _, vt = np.linalg.svd(self._bias_sum)
+        d = np.sign(np.linalg.det(u @ vt))
+        self._bias_rot = np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
 
     def without_depth(
         self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
