@@ -86,8 +86,8 @@ class RobustOptions:
     """At least this share of the palm outline free of fingers in the image."""
     shape_fallback: bool = True
     """Untrusted frames report the track's hand shape fitted to pixels and depth, turned by
-    the offset learned between it and the trusted frames, through the filter (else the
-    world landmarks' shape fitted alone)."""
+    the offset learned between it and the trusted frames, through the filter (else the last
+    trusted pose)."""
     shape_cutoff_hz: float = 1.0
     """The filter's still-hand cut-off for those frames (their fit is noisier)."""
     max_shape_deg: float = 12.0
