@@ -90,8 +90,11 @@ class RobustOptions:
     trusted pose)."""
     shape_cutoff_hz: float = 1.0
     """The filter's still-hand cut-off for those frames (their fit is noisier)."""
-    max_shape_deg: float = 12.0
-    """A trusted frame's rotation may differ this much from the shape fit (with the offset)."""
+    max_shape_deg: float = 35.0
+    """A trusted frame's rotation may differ this much from the shape fit (with the learned
+    offset): a plane fitted to curled fingers is 30-90° off. Not tighter: on the demo's
+    photos MediaPipe's shape differs from the depth by up to ~30° (a 12° bound refused 27 of
+    their Open frames; in simulation it was worth 12° → 10.6° on the worst drivable frame)."""
     bias_frames: int = 90
     bias_prior_frames: int = 60
     """The offset starts at none, counted as this many frames: a few trusted frames (on a
@@ -177,22 +180,21 @@ class RobustEstimator(PoseEstimator):
             position = pts.mean(axis=0)
         inliers = int(keep.sum())
         fit = self._shape_fit(uv, world_m, depth_m, k, z_ref)
-        bias = self._bias()
-        shape_deg = 0.0 if fit is None else geodesic_deg(rotation, fit.rotation @ bias)
         # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
         # depth at the palm landmarks themselves against the fitted skin plane.
         world_deg = world_normal_deg(n, world_m)
         gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
         turn_deg = world_rotation_deg(rotation, world_m)
         # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
-        geometry_ok = (
+        plausible = (
             world_deg <= o.max_world_deg
             and turn_deg <= o.max_world_turn_deg
             and gap_mm <= o.max_gap_mm
             and inliers >= 4
             and self._visible >= o.min_visible
-            and shape_deg <= o.max_shape_deg
         )
+        shape_deg = 0.0 if fit is None else geodesic_deg(rotation, fit.rotation @ self._bias())
+        geometry_ok = plausible and shape_deg <= o.max_shape_deg
         continuous, restarted = (
             self.gate.check(t_s, position, rotation) if geometry_ok else (False, False)
         )
@@ -302,9 +304,7 @@ class RobustEstimator(PoseEstimator):
     def _learn_bias(self, shape_rotation: F64, rotation: F64) -> None:
         self._bias_n = min(self._bias_n + 1, self.o.bias_frames)
         self._bias_sum += (shape_rotation.T @ rotation - self._bias_sum) / self._bias_n
-        u, _, vt = np.linalg.svd(self._bias_sum)
-        d = np.sign(np.linalg.det(u @ vt))
-        self._bias_rot = np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
+        self._bias_rot = _nearest_rotation(self._bias_sum)
 
     def without_depth(
         self, uv: F64, k: Intrinsics, world_m: F64 | None, t_s: float
@@ -414,6 +414,12 @@ class RobustEstimator(PoseEstimator):
         upd = self.reference + (local - self.reference) / self.ref_count
         self.reference = np.where(keep[:, None], upd, self.reference)
         self.reference = self.reference - self.reference.mean(axis=0)
+
+
+def _nearest_rotation(m: F64) -> F64:
+    u, _, vt = np.linalg.svd(m)
+    d = np.sign(np.linalg.det(u @ vt))
+    return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
 
 
 def blend(a: F64, b: F64, w: float) -> F64:
