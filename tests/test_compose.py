@@ -360,3 +360,9 @@ def test_the_real_time_loops_may_raise_their_priority() -> None:
     for name in ("camera", "pose", "modes", "gait", "servo_bridge"):
         assert "SYS_NICE" in services[name].get("cap_add", []), name
         assert int(services[name]["ulimits"]["rtprio"]) >= 20, name
+
+
+def test_the_gesture_service_may_raise_its_ordinary_priority() -> None:
+    # Its default niceness -5 (MediaPipe preferred over the operator's browser) needs the cap.
+    gesture = _resolved(STACKS["operator"])["gesture"]
+    assert "SYS_NICE" in gesture.get("cap_add", [])

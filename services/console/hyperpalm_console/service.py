@@ -306,4 +306,4 @@ class ConsoleService(Service):
 def main() -> None:
     with exit_on_config_error("hyperpalm-console"):
         settings = ConsoleSettings()  # before Zenoh is even opened
-    run_service(lambda bus: ConsoleService(bus, settings))
+    run_service(lambda bus: ConsoleService(bus, settings), nice=settings.nice)

@@ -41,6 +41,13 @@ class ConsoleSettings(HyperpalmSettings):
     overlay_wait_ms: float = Field(
         default=150.0, ge=0.0, le=1000.0, description="hold a hand frame for its landmarks"
     )
+    nice: int = Field(
+        default=10,
+        ge=-20,
+        le=19,
+        description="added to the process's niceness at start (as nice -n): the console's "
+        "encoding and serving yield to the camera-to-joints path",
+    )
     alive_period_s: float = Field(default=1.0, gt=0.0, description="liveliness poll period")
     stale_s: float = Field(default=2.5, gt=0.0, description="silent this long: shown as stale")
     params_period_s: float = Field(

@@ -18,6 +18,7 @@ from hyperpalm_gesture.profile import Profile, profile_path
 from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import HealthStatus, keys
@@ -171,10 +172,14 @@ def _tuples(a: npt.NDArray[np.float64]) -> list[tuple[float, float, float]]:
 def main() -> None:
     """Process entry point (``python -m hyperpalm_gesture``).
 
-    The loop stays at ordinary priority: MediaPipe does half a core of inference on the calling
-    thread, and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among
-    them, for no gain in latency (docs/benchmark.md, goal 3)."""
+    The loop is not real-time: MediaPipe does half a core of inference on the calling thread,
+    and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among them, for
+    no gain in latency (docs/benchmark.md, goal 3). It runs at a raised ordinary priority
+    instead (``nice``, default -5), so a browser or other ordinary work on the machine waits
+    for it rather than the other way round."""
+    with exit_on_config_error("hyperpalm-gesture"):
+        settings = GestureSettings()
     try:
-        run_service(lambda bus: GestureService(bus, GestureSettings()))
+        run_service(lambda bus: GestureService(bus, settings), nice=settings.nice)
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -36,6 +36,14 @@ class GestureSettings(HyperpalmSettings):
         default=0, ge=0, le=4096, description="pad frames smaller than this (px) before detection"
     )
     threads: int = Field(default=1, ge=1, le=8, description="onnxruntime threads")
+    nice: int = Field(
+        default=-5,
+        ge=-20,
+        le=19,
+        description="added to the process's niceness at start (as nice -n; negative needs root "
+        "or CAP_SYS_NICE, else ignored): MediaPipe is preferred over ordinary work such as the "
+        "operator's browser, but stays below the real-time loops",
+    )
     profile: str | None = Field(
         default=None,
         description="a user's gesture profile from `hyperpalm enrol` (name or .npz path)",

@@ -1,0 +1,47 @@
+"""Ordinary (CFS) priority of a whole service process: its niceness, every thread at once.
+
+On Linux niceness belongs to each thread, and a thread starts with its creator's. Imports made
+before a service starts (numpy, onnxruntime, MediaPipe) may already have started threads, so
+``renice_process`` walks ``/proc/self/task`` rather than calling ``os.nice`` on one thread.
+SCHED_FIFO threads ignore niceness; it orders the ordinary ones against each other.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from pathlib import Path
+
+log = logging.getLogger("hyperpalm.priority")
+
+
+def thread_ids() -> list[int]:
+    """This process's threads (just the caller's where ``/proc`` is missing)."""
+    try:
+        return sorted(int(p.name) for p in Path("/proc/self/task").iterdir())
+    except (OSError, ValueError):
+        return [0]
+
+
+def renice_process(increment: int) -> int | None:
+    """Add ``increment`` to the niceness of every thread (as ``nice -n`` does to a command, and
+    clamped to -20..19); the main thread's new niceness, or None if refused (lowering it needs
+    root or CAP_SYS_NICE, or an RLIMIT_NICE) or not supported here."""
+    if increment == 0:
+        return os.getpriority(os.PRIO_PROCESS, 0) if hasattr(os, "getpriority") else 0
+    if not hasattr(os, "setpriority"):
+        return None
+    result: int | None = None
+    for tid in thread_ids():
+        try:
+            old = os.getpriority(os.PRIO_PROCESS, tid)
+            new = max(-20, min(19, old + increment))
+            os.setpriority(os.PRIO_PROCESS, tid, new)
+        except ProcessLookupError:  # the thread ended meanwhile
+            continue
+        except OSError as exc:
+            log.info("niceness %+d refused (%s); running at the niceness inherited", increment, exc)
+            return None
+        if tid in (0, os.getpid()):
+            result = new
+    return result if result is not None else os.getpriority(os.PRIO_PROCESS, 0)

@@ -1,0 +1,39 @@
+"""A service's niceness applies to all its threads, those it had and those it starts."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+CHILD = """
+import json, os, threading
+from hyperpalm_runtime.priority import renice_process, thread_ids
+started = threading.Event(); done = threading.Event()
+def idle(): started.set(); done.wait()
+threading.Thread(target=idle, daemon=True).start(); started.wait()
+before = {t: os.getpriority(os.PRIO_PROCESS, t) for t in thread_ids()}
+main_after = renice_process(3)
+later = []
+def record(): later.append(os.getpriority(os.PRIO_PROCESS, 0))
+t = threading.Thread(target=record); t.start(); t.join()
+after = {t: os.getpriority(os.PRIO_PROCESS, t) for t in thread_ids()}
+print(json.dumps({"before": before, "after": after, "main": main_after, "later": later, "pid": os.getpid()}))
+done.set()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread niceness is Linux's")
+def test_renice_moves_every_thread_and_threads_started_later_inherit() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD], capture_output=True, text=True, check=True, timeout=60
+    ).stdout
+    r = json.loads(out)
+    assert len(r["before"]) >= 2
+    for tid, nice in r["before"].items():
+        assert r["after"][tid] == min(19, nice + 3), tid
+    main = r["before"][str(r["pid"])]
+    assert r["main"] == min(19, main + 3)
+    assert r["later"] == [min(19, main + 3)]
