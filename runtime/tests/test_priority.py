@@ -20,7 +20,8 @@ later = []
 def record(): later.append(os.getpriority(os.PRIO_PROCESS, 0))
 t = threading.Thread(target=record); t.start(); t.join()
 after = {t: os.getpriority(os.PRIO_PROCESS, t) for t in thread_ids()}
-print(json.dumps({"before": before, "after": after, "main": main_after, "later": later, "pid": os.getpid()}))
+r = {"before": before, "after": after, "main": main_after, "later": later, "pid": os.getpid()}
+print(json.dumps(r))
 done.set()
 """
 

@@ -1,9 +1,10 @@
 """The camera service: publishes colour, aligned depth and camera info from one driver.
 
-Subscribes to nothing. Publishes ``keys.COLOR`` (bgr8), ``keys.DEPTH`` (``frame_seq`` = the
-colour frame's header seq) when the source has depth, and ``keys.CAMERA_INFO`` (with the
-driver's ``input_source``: live or synthetic) at start and every ``info_period_s``. Every
-header is stamped with the capture time.
+Subscribes to ``keys.LANDMARKS`` (only their ``frame_seq``: a capture is skipped while the
+hand landmarker is still busy with earlier frames, ``pacing.py``). Publishes ``keys.COLOR``
+(bgr8), ``keys.DEPTH`` (``frame_seq`` = the colour frame's header seq) when the source has
+depth, and ``keys.CAMERA_INFO`` (with the driver's ``input_source``: live or synthetic) at
+start and every ``info_period_s``. Every header is stamped with the capture time.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import time
 from typing import ClassVar
 
 from hyperpalm_camera.drivers.base import create_driver
+from hyperpalm_camera.pacing import SourcePacer
 from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_camera_drivers.base import CameraDriver, Capture
 from hyperpalm_camera_drivers.capture import FrameSource
@@ -26,6 +28,8 @@ REALTIME_PRIORITY = 8
 the publishing loop (the grab thread stays ordinary): a frame leaves as soon as it is captured."""
 
 STALE_S = 1.0  # no frame for this long (unplugged, stalled) degrades health
+LISTEN_WINDOW_S = 1.0
+"""No landmarks heard for this long: no landmarker is pacing the camera, send every frame."""
 
 
 class CameraService(Service):
@@ -51,6 +55,8 @@ class CameraService(Service):
         self.driver = driver
         self.intrinsics = intrinsics if intrinsics is not None else driver.open()
         self.source = FrameSource(driver, settings.fps, threaded, on_frame=bus.wake.set)
+        self.landmarks = bus.latest(keys.LANDMARKS, wake=False)
+        self.pacer = SourcePacer(settings.pace_in_flight, settings.pace_timeout_s, LISTEN_WINDOW_S)
         self._next_info_ns = 0
         self.last_stamp_ns = 0
         self._last_frame_s: float | None = None
@@ -59,15 +65,19 @@ class CameraService(Service):
         if now_ns >= self._next_info_ns:
             self.publish_info()
             self._next_info_ns = now_ns + int(self.settings.info_period_s * 1e9)
+        now_s = now_ns / 1e9
+        answer = self.landmarks.take()
+        if answer is not None:
+            self.pacer.answered(answer.frame_seq, now_s)
         capture = self.source.poll()
-        if capture is not None:
-            self.publish(capture)
+        if capture is not None and self.pacer.may_send(now_s):
+            self.pacer.sent(self.publish(capture), now_s)
 
     def _stamped(self, stamp_ns: int) -> Header:
         return self.header(stamp_ns).model_copy(update={"stamp_ns": stamp_ns})
 
-    def publish(self, capture: Capture) -> None:
-        """Send one capture: colour, then its depth carrying the colour frame's seq."""
+    def publish(self, capture: Capture) -> int:
+        """Send one capture: colour, then its depth carrying the colour frame's seq (returned)."""
         s, stamp = self.settings, capture.stamp_ns
         h, w = capture.color.shape[:2]
         color_header = self._stamped(stamp)
@@ -90,6 +100,7 @@ class CameraService(Service):
             )  # fmt: skip
         self.last_stamp_ns = stamp
         self._last_frame_s = time.monotonic()
+        return color_header.seq
 
     def publish_info(self) -> None:
         # A driver that reconnects (RealSense) may come back as another device: use its latest.
@@ -109,7 +120,10 @@ class CameraService(Service):
 
     def health(self) -> tuple[HealthStatus, str]:
         src = self.source
-        detail = f"{self.driver.name}: {src.captured} frames, {src.overwritten} dropped"
+        detail = (
+            f"{self.driver.name}: {src.captured} frames, {src.overwritten} dropped, "
+            f"{self.pacer.skipped} skipped at source (landmarker busy)"
+        )
         status = HealthStatus.OK
         if self._last_frame_s is None:
             status, detail = HealthStatus.DEGRADED, detail + " (no frame yet)"

@@ -36,6 +36,19 @@ class CameraSettings(HyperpalmSettings):
     height: int = Field(default=480, gt=0, le=8192)
     fps: float = Field(default=30.0, gt=0.0, le=240.0)
     info_period_s: float = Field(default=1.0, gt=0.0, description="CameraInfo repeat period")
+    pace_in_flight: int = Field(
+        default=1,
+        ge=0,
+        le=30,
+        description="skip a capture while this many sent frames have no landmarks yet (the "
+        "landmarker is behind): frames drop at the source, not in a queue; 0 = send every frame",
+    )
+    pace_timeout_s: float = Field(
+        default=0.25,
+        gt=0.0,
+        le=10.0,
+        description="a sent frame without landmarks for this long counts as lost (never stalls)",
+    )
     # RealSense
     serial: str = Field(default="", description="RealSense serial number; empty = first device")
     hole_filling: bool = Field(default=False, description="RealSense hole-filling filter on depth")
