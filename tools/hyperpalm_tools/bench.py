@@ -159,8 +159,10 @@ def summarise(
     extra_cpu: dict[str, float],
     services: tuple[str, ...] = PIPELINE,
     one_core: bool = False,
+    floor: dict[str, float] | None = None,
 ) -> dict[str, Any]:
-    """The report: stages, CPU, frames, backlog, loop jitter, MediaPipe's share and goals."""
+    """The report: stages, CPU, frames, backlog, loop jitter, MediaPipe's share and goals
+    (those relative to the transport floor need ``floor``, its ``bench_report.dist``)."""
     lat = br.frame_latencies(rec)
     stages: dict[str, dict[str, Any]] = {
         name: {**br.dist(v for _, v in lat[name]), "what": what} for name, what in br.STAGES
@@ -182,41 +184,15 @@ def summarise(
         "of_frame_interval_pct": 100.0 * mp["mean"] / interval_ms,
         "of_end_to_end_pct": 100.0 * mp["mean"] / e2e_d["mean"] if e2e_d["n"] else float("nan"),
     }
-    e2e_p99, over_p99 = e2e_d["p99"], stages["all but MediaPipe"]["p99"]
-    gait_p99 = jitter["gait"]["late_p99_ms"]
-    goals = [
-        {
-            "goal": f"end-to-end p99 ≤ {br.GOAL_E2E_P99_MS:.0f} ms at {fps:g} fps, no backlog",
-            "measured": f"p99 {e2e_p99:.1f} ms, rise over run {back['rise_over_run_ms']:+.1f} ms",
-            "pass": _ok(e2e_p99 <= br.GOAL_E2E_P99_MS) and not back["growing"],
-        },
-        {
-            "goal": f"all but MediaPipe adds ≤ {br.GOAL_OVERHEAD_P99_MS:.0f} ms at p99",
-            "measured": f"p99 {over_p99:.1f} ms",
-            "pass": _ok(over_p99 <= br.GOAL_OVERHEAD_P99_MS),
-        },
-        {
-            "goal": f"gait loop p99 jitter ≤ {br.GOAL_GAIT_JITTER_P99_MS:.0f} ms at 100 Hz",
-            "measured": f"p99 {gait_p99:.2f} ms at {jitter['gait']['tick_hz']:.1f} Hz",
-            "pass": _ok(gait_p99 <= br.GOAL_GAIT_JITTER_P99_MS),
-        },
-    ]
-    if one_core:  # the operator side shares one CPU: bounded, if not fast
-        goals.append(
-            {
-                "goal": "one core for the operator side: end-to-end p99 ≤ 3 frame intervals, "
-                "no backlog",
-                "measured": f"p99 {e2e_p99:.1f} ms ({e2e_p99 / interval_ms:.1f} intervals)",
-                "pass": _ok(e2e_p99 <= 3 * interval_ms) and not back["growing"],
-            }
-        )
+    fr = br.frames(rec)
+    goals = judge(stages, fr, back, jitter, floor or br.dist([]), interval_ms, one_core)
     return {
         "duration_s": span_s,
         "fps": fps,
         "frame_interval_ms": interval_ms,
         "stages": stages,
         "cpu_pct_of_one_core": cpu,
-        "frames": br.frames(rec),
+        "frames": fr,
         "backlog": back,
         "queue_depth": br.queue_depths(rec),
         "loop_jitter": jitter,
@@ -230,6 +206,62 @@ def _ok(condition: bool) -> bool:
     return bool(condition)
 
 
+def judge(
+    stages: dict[str, dict[str, Any]],
+    fr: dict[str, Any],
+    back: dict[str, Any],
+    jitter: dict[str, dict[str, float]],
+    floor: dict[str, float],
+    interval_ms: float,
+    one_core: bool,
+) -> list[dict[str, Any]]:
+    """The goals with PASS/FAIL: frames lost, end to end against MediaPipe and the floor, what
+    the rest adds against the floor, the gait's lateness; and with ``one_core`` the bound."""
+    e2e_p99 = stages["end to end → joint targets"]["p99"]
+    mp_p99, over_p99 = stages["landmarks (MediaPipe)"]["p99"], stages["all but MediaPipe"]["p99"]
+    floor_p99 = floor["p99"] if floor["n"] else float("nan")
+    e2e_bound = min(mp_p99 + br.GOAL_E2E_FLOORS * floor_p99, br.GOAL_E2E_P99_MS)
+    gait = jitter["gait"]
+    goals = [
+        {
+            "goal": f"≤ {br.GOAL_LOST_PCT:g} % of captures lost (dropped or skipped at source), "
+            "no backlog",
+            "measured": f"{fr['lost_pct']:.1f} % ({fr['dropped']} dropped, "
+            f"{fr['skipped_at_source']} skipped at source), rise over run "
+            f"{back['rise_over_run_ms']:+.1f} ms",
+            "pass": _ok(fr["lost_pct"] <= br.GOAL_LOST_PCT) and not back["growing"],
+        },
+        {
+            "goal": f"end-to-end p99 ≤ MediaPipe p99 + {br.GOAL_E2E_FLOORS:g} × floor p99, and "
+            f"≤ {br.GOAL_E2E_P99_MS:.0f} ms",
+            "measured": f"p99 {e2e_p99:.1f} ms against {e2e_bound:.1f} ms "
+            f"({mp_p99:.1f} + {br.GOAL_E2E_FLOORS:g} × {floor_p99:.1f})",
+            "pass": _ok(e2e_p99 <= e2e_bound),
+        },
+        {
+            "goal": f"all but MediaPipe ≤ {br.GOAL_OVERHEAD_FLOORS:g} × the transport floor at p99",
+            "measured": f"p99 {over_p99:.1f} ms against {br.GOAL_OVERHEAD_FLOORS * floor_p99:.1f} "
+            f"ms ({over_p99 / floor_p99:.1f}× the floor)",
+            "pass": _ok(over_p99 <= br.GOAL_OVERHEAD_FLOORS * floor_p99),
+        },
+        {
+            "goal": f"gait loop lateness p99 ≤ {br.GOAL_GAIT_JITTER_P99_MS:.0f} ms at 100 Hz",
+            "measured": f"p99 {gait['late_p99_ms']:.2f} ms at {gait['tick_hz']:.1f} Hz",
+            "pass": _ok(gait["late_p99_ms"] <= br.GOAL_GAIT_JITTER_P99_MS),
+        },
+    ]
+    if one_core:  # the operator side shares one CPU: bounded, if not fast
+        goals.append(
+            {
+                "goal": "one core for the operator side: end-to-end p99 ≤ 3 frame intervals, "
+                "no backlog",
+                "measured": f"p99 {e2e_p99:.1f} ms ({e2e_p99 / interval_ms:.1f} intervals)",
+                "pass": _ok(e2e_p99 <= 3 * interval_ms) and not back["growing"],
+            }
+        )
+    return goals
+
+
 def run_bench(
     duration_s: float,
     fps: float,
@@ -238,11 +270,14 @@ def run_bench(
     floor_s: float = 20.0,
     console: bool = False,
     one_core: bool = False,
+    alone_frames: int = 150,
 ) -> dict[str, Any]:
     """Start router + pipeline, record for ``duration_s`` after warm-up, stop, summarise; then
     measure the transport floor (``bench_floor``) for ``floor_s`` seconds on the same router.
     ``console``: the console too, open in headless Chromium for the whole run. ``one_core``:
-    the operator side pinned to one CPU (``pinning``)."""
+    the operator side pinned to one CPU (``pinning``). ``alone_frames``: that many camera
+    frames are saved before the pipeline starts, and the landmarker alone is timed on them
+    before and after it (``hyperpalm_gesture.cost``; 0 skips it)."""
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
     port = free_port()
@@ -270,6 +305,7 @@ def run_bench(
     collector: Collector | None = None
     affinity = os.sched_getaffinity(0)
     page: dict[str, Any] = {}
+    alone: dict[str, Any] = {}
     try:
         if one_core:
             os.sched_setaffinity(0, {1})  # the listener's threads, made below, inherit it
@@ -286,6 +322,10 @@ def run_bench(
         if router.poll() is not None:
             raise RuntimeError(f"the router exited with {router.returncode} (log: {log_path})")
         collector = Collector(ZenohBus(RuntimeSettings(zenoh_connect=[endpoint])))
+        frames_file = log_path.with_suffix(".frames.npz")
+        if alone_frames > 0:
+            save_frames(launcher, endpoint, frames_file, alone_frames, prefix["operator"])
+            alone["before"] = landmarker_alone(launcher, frames_file, prefix["operator"])
         for name in names:
             spec = by_name()[name]
             launcher.start(name, [*prefix[spec.side], sys.executable, "-m", spec.module])
@@ -336,6 +376,9 @@ def run_bench(
             with contextlib.suppress(OSError, ValueError):
                 page = json.loads(page_out.read_text())
         launcher.terminate([n for n in names if n in launcher.procs])
+        if alone_frames > 0:
+            alone["after"] = landmarker_alone(launcher, frames_file, prefix["operator"])
+            frames_file.unlink(missing_ok=True)
         floor = measure_floor(launcher, endpoint, fps, floor_s, warmup_s) if floor_s > 0 else []
     finally:
         if collector is not None:
@@ -345,8 +388,9 @@ def run_bench(
         os.sched_setaffinity(0, affinity)
     wall = (stop_ns - start_ns) / 1e9
     extra = {k: 100.0 * (cpu1[k] - cpu0[k]) / wall for k in cpu0}
-    report = summarise(rec, start_ns, stop_ns, fps, extra, names, one_core)
-    report["floor"] = {**br.dist(floor), "duration_s": floor_s, "hops": bench_floor.HOPS}
+    floor_d = br.dist(floor)
+    report = summarise(rec, start_ns, stop_ns, fps, extra, names, one_core, floor_d)
+    report["floor"] = {**floor_d, "duration_s": floor_s, "hops": bench_floor.HOPS}
     report["machine"] = {
         **machine(),
         "loadavg_before": [round(x, 2) for x in load_before],
@@ -354,12 +398,57 @@ def run_bench(
         "steal_pct": steal_percent(times_before, times_after),
     }
     report["mode"] = {"console": console, "one_core": one_core}
+    report["landmarker_alone"] = alone
     if console:
         report["console_page"] = page
     report["started_utc"] = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(start_ns / 1e9))
     report["dead_services"] = dead
     report["log"] = str(log_path)
     return report
+
+
+def save_frames(
+    launcher: Launcher, endpoint: str, path: Path, count: int, prefix: list[str]
+) -> None:
+    """``count`` consecutive colour frames of the camera service run alone (as configured for
+    the run), saved for ``landmarker_alone``; the camera is stopped again."""
+    import numpy as np
+
+    from hyperpalm_runtime.zenoh_bus import ZenohBus
+
+    bus = ZenohBus(RuntimeSettings(zenoh_connect=[endpoint]))
+    try:
+        frames = bus.events(keys.COLOR, maxlen=count, wake=False)
+        launcher.start("camera-alone", [*prefix, sys.executable, "-m", "hyperpalm_camera"])
+        _wait(lambda: len(frames) > 0, 120.0, "the camera sent no frame")
+        time.sleep(1.0)  # past its start-up
+        frames.drain()
+        _wait(lambda: len(frames) >= count, 60.0 + count / 5.0, "too few camera frames")
+        got = frames.drain()[:count]
+        launcher.terminate(["camera-alone"])
+    finally:
+        bus.close()
+    images = np.stack([np.asarray(f.image, dtype=np.uint8) for f in got if f.image is not None])
+    stamps = np.array([f.header.stamp_ns // 1_000_000 for f in got], dtype=np.int64)
+    np.savez(path, images=images, stamps_ms=stamps)
+
+
+def landmarker_alone(launcher: Launcher, frames: Path, prefix: list[str]) -> dict[str, Any]:
+    """The gesture service's landmarker alone on the saved frames (``hyperpalm_gesture.cost``),
+    on the operator side's CPUs and at the service's niceness; empty if it failed."""
+    out = frames.with_suffix(".alone.json")
+    out.unlink(missing_ok=True)
+    argv = [*prefix, sys.executable, "-m", "hyperpalm_gesture.cost", str(frames), "--out", str(out)]
+    proc = launcher.start("landmarker-alone", argv)
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        proc.wait(300.0)
+    launcher.terminate(["landmarker-alone"])
+    try:
+        result: dict[str, Any] = json.loads(out.read_text())
+    except (OSError, ValueError):
+        return {}
+    out.unlink(missing_ok=True)
+    return result
 
 
 def measure_floor(
@@ -404,6 +493,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         floor_s=args.floor,
         console=args.console,
         one_core=args.one_core,
+        alone_frames=args.alone_frames,
     )
     print(render_text(report))
     if args.json:
@@ -435,6 +525,13 @@ def add_parser(sub: Any) -> None:
         "--one-core",
         action="store_true",
         help="pin the operator side (and router, console) to CPU 0 and the robot side to CPU 1",
+    )
+    p.add_argument(
+        "--alone-frames",
+        type=int,
+        default=150,
+        help="camera frames on which the landmarker alone is timed before and after the "
+        "pipeline (0: skip)",
     )
     p.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the tables as Markdown")

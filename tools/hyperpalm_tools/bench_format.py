@@ -47,8 +47,10 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
         ("CPU (% of one core)", cpu),
         (
             "frames",
-            f"{fr['camera']} captured, {fr['landmarks']} with landmarks, {fr['dropped']} dropped "
-            f"({_f(fr['dropped_pct'])} %); gesture Latest overwrites "
+            f"{fr['camera']} sent, {fr['landmarks']} with landmarks, {fr['dropped']} dropped "
+            f"({_f(fr['dropped_pct'])} %); {fr.get('skipped_at_source', 0)} more skipped at the "
+            f"source while the landmarker was busy; lost {_f(fr.get('lost_pct'))} % of "
+            "captures; gesture Latest overwrites "
             f"{fr['gesture_latest_overwrites']}, camera grab overwrites "
             f"{fr['camera_grab_overwrites']}",
         ),
@@ -74,8 +76,35 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             )
             for name, j in jit.items()
         ],
+        *_alone(report),
         *_mode(report),
     ]
+
+
+def _alone(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """The landmarker alone on the run's frames, before and after, against its in-run time."""
+    alone = report.get("landmarker_alone") or {}
+    mp = report["stages"]["landmarks (MediaPipe)"]
+    rows = []
+    for when in ("before", "after"):
+        a = alone.get(when) or {}
+        wall, cpu = a.get("wall_ms") or {}, a.get("thread_cpu_ms") or {}
+        if not wall.get("n"):
+            continue
+
+        def ratio(q: str, wall: dict[str, Any] = wall) -> str:
+            return _f(mp[q] / wall[q] if wall[q] > 0 and mp["n"] else float("nan"), 2)
+
+        rows.append(
+            (
+                f"landmarker alone, {when} the pipeline",
+                f"{wall['n']} frames: p50 {_f(wall['p50'])}, p99 {_f(wall['p99'])} ms "
+                f"(thread CPU p50 {_f(cpu.get('p50'))} ms; {a.get('threads')} threads, "
+                f"niceness {a.get('niceness')}); in the pipeline {ratio('p50')}× at p50, "
+                f"{ratio('p99')}× at p99",
+            )
+        )
+    return rows
 
 
 def _queues(report: dict[str, Any]) -> list[tuple[str, str]]:

@@ -18,7 +18,11 @@ from hyperpalm_schemas import keys
 from hyperpalm_tools.bench_collect import HealthSample, Recording, Seen
 
 GOAL_E2E_P99_MS = 60.0
-GOAL_OVERHEAD_P99_MS = 5.0
+GOAL_E2E_FLOORS = 3.0
+"""End-to-end p99 may exceed MediaPipe's p99 by this many transport floors (p99)."""
+GOAL_OVERHEAD_FLOORS = 2.0
+"""All but MediaPipe at p99, in transport floors (p99)."""
+GOAL_LOST_PCT = 1.0
 GOAL_GAIT_JITTER_P99_MS = 1.0
 JITTER_WINDOW_S = 20.0
 """LoopStats keeps 2000 ticks: at 100 Hz a Health sample covers the last 20 s."""
@@ -208,13 +212,19 @@ def frames(rec: Recording) -> dict[str, Any]:
     # Frames captured after the last landmarks may still be in flight when the run stops.
     judged = [s for s in color if s.origin_ns <= last]
     dropped = sum(1 for s in judged if s.seq not in landmark_seqs)
+    camera = rec.health.get("camera", [])
+    # Captures the camera did not send while the landmarker was busy: lost to the pipeline too.
+    at_source = _count_delta(camera, r"(\d+) skipped at source") or 0
+    captured = len(judged) + at_source
     return {
         "camera": len(judged),
         "landmarks": len(judged) - dropped,
         "dropped": dropped,
         "dropped_pct": 100.0 * dropped / len(judged) if judged else float("nan"),
+        "skipped_at_source": at_source,
+        "lost_pct": 100.0 * (dropped + at_source) / captured if captured else float("nan"),
         "gesture_latest_overwrites": _count_delta(rec.health.get("gesture", []), r"(\d+) skipped"),
-        "camera_grab_overwrites": _count_delta(rec.health.get("camera", []), r"(\d+) dropped"),
+        "camera_grab_overwrites": _count_delta(camera, r"(\d+) dropped"),
     }
 
 

@@ -16,7 +16,7 @@ from hyperpalm_tools.bench import preemption_from, steal_percent, summarise, tre
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_tools.bench_floor import floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_tools.bench_report import STAGES, backlog, frame_latencies, queue_depths
+from hyperpalm_tools.bench_report import STAGES, backlog, dist, frame_latencies, queue_depths
 
 MS = 1_000_000
 
@@ -77,17 +77,37 @@ def test_stages_are_differences_of_consecutive_stages_for_the_same_frame() -> No
 def test_report_counts_drops_cpu_and_judges_goals() -> None:
     rec = scripted()
     start, stop = 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9
-    report = summarise(rec, start, stop, 30.0, {"router": 1.0})
+    floor = dist([4.0] * 50 + [5.0] * 50)  # p99 5 ms
+    report = summarise(rec, start, stop, 30.0, {"router": 1.0}, floor=floor)
     assert report["frames"]["camera"] == 60 - 1  # the last frame came after the last landmarks
     assert report["frames"]["dropped"] == 5
     assert report["cpu_pct_of_one_core"]["gesture"] == pytest.approx(50.0)
     assert report["cpu_pct_of_one_core"]["gait"] == pytest.approx(10.0)
-    assert [g["pass"] for g in report["goals"]] == [True, False, True]  # 9 ms > 5 ms overhead
+    # 5 of 59 frames lost > 1 %; e2e 29 ms <= 20 + 3 x 5; all but MediaPipe 9 ms <= 2 x 5;
+    # gait lateness 0.4 ms
+    assert [g["pass"] for g in report["goals"]] == [False, True, True, True]
     assert not report["backlog"]["growing"]
     text, md = render_text(report | _machine()), render_markdown(report | _machine())
     for name, _ in STAGES:
         assert name in text and name.strip() in md
-    assert "FAIL  all but MediaPipe" in text
+    assert "FAIL  ≤ 1 % of captures lost" in text
+    tight = summarise(rec, start, stop, 30.0, {}, floor=dist([4.0] * 100))  # 9 > 2 x 4; 29 <= 32
+    assert [g["pass"] for g in tight["goals"]] == [False, True, False, True]
+    unmeasured = summarise(rec, start, stop, 30.0, {})  # no floor: the relative goals fail
+    assert [g["pass"] for g in unmeasured["goals"]] == [False, False, False, True]
+
+
+def test_captures_skipped_at_the_source_count_as_lost() -> None:
+    rec = scripted()
+    t0 = 1_000_000 * MS
+    for s in range(3):
+        detail = f"demo: {100 + s} frames, 0 dropped, {10 * s} skipped at source (landmarker busy)"
+        rec.health["camera"].append(
+            HealthSample(t0 + s * 10**9, 0.1, 0.0, 0.0, 0.0, s, 0.0, detail)
+        )
+    fr = summarise(rec, t0, t0 + 2 * 10**9, 30.0, {})["frames"]
+    assert fr["skipped_at_source"] == 20 and fr["camera_grab_overwrites"] == 0
+    assert fr["lost_pct"] == pytest.approx(100.0 * (5 + 20) / (59 + 20))
 
 
 def test_one_core_adds_a_goal_of_three_frame_intervals_and_no_backlog() -> None:
@@ -97,7 +117,7 @@ def test_one_core_adds_a_goal_of_three_frame_intervals_and_no_backlog() -> None:
     assert steady["goals"][-1]["pass"]  # 29 ms end to end < 3 x 33 ms, steady
     growing = summarise(scripted(growth_ms=2.0), start, stop, 30.0, {}, one_core=True)
     assert not growing["goals"][-1]["pass"]  # 2 ms a frame: a backlog and > 100 ms at the end
-    assert len(summarise(scripted(), start, stop, 30.0, {})["goals"]) == 3
+    assert len(summarise(scripted(), start, stop, 30.0, {})["goals"]) == 4
 
 
 def test_tree_cpu_counts_a_grandchild_that_the_child_started() -> None:
@@ -204,7 +224,7 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     assert report["frames"]["camera"] > 0
     assert math.isfinite(report["backlog"]["slope_ms_per_min"])
     assert math.isfinite(report["loop_jitter"]["gait"]["late_p99_ms"])
-    assert len(report["goals"]) == 3 and all(isinstance(g["pass"], bool) for g in report["goals"])
+    assert len(report["goals"]) == 4 and all(isinstance(g["pass"], bool) for g in report["goals"])
     markdown = render_markdown(report)
     assert "end to end → joint targets" in markdown and "transport floor" in markdown
 

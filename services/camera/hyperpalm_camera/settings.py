@@ -37,11 +37,12 @@ class CameraSettings(HyperpalmSettings):
     fps: float = Field(default=30.0, gt=0.0, le=240.0)
     info_period_s: float = Field(default=1.0, gt=0.0, description="CameraInfo repeat period")
     pace_in_flight: int = Field(
-        default=1,
+        default=2,
         ge=0,
         le=30,
         description="skip a capture while this many sent frames have no landmarks yet (the "
-        "landmarker is behind): frames drop at the source, not in a queue; 0 = send every frame",
+        "landmarker is behind; 2 lets one frame wait behind the one in MediaPipe): frames drop "
+        "at the source, not in a queue; 0 = send every frame",
     )
     pace_timeout_s: float = Field(
         default=0.25,
