@@ -426,6 +426,7 @@ def save_frames(
         _wait(lambda: len(frames) >= count, 60.0 + count / 5.0, "too few camera frames")
         got = frames.drain()[:count]
         launcher.terminate(["camera-alone"])
+        launcher.procs.pop("camera-alone", None)  # not a service that died
     finally:
         bus.close()
     images = np.stack([np.asarray(f.image, dtype=np.uint8) for f in got if f.image is not None])
@@ -443,6 +444,7 @@ def landmarker_alone(launcher: Launcher, frames: Path, prefix: list[str]) -> dic
     with contextlib.suppress(subprocess.TimeoutExpired):
         proc.wait(300.0)
     launcher.terminate(["landmarker-alone"])
+    launcher.procs.pop("landmarker-alone", None)
     try:
         result: dict[str, Any] = json.loads(out.read_text())
     except (OSError, ValueError):

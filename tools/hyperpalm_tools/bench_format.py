@@ -88,7 +88,7 @@ def _alone(report: dict[str, Any]) -> list[tuple[str, str]]:
     rows = []
     for when in ("before", "after"):
         a = alone.get(when) or {}
-        wall, cpu = a.get("wall_ms") or {}, a.get("thread_cpu_ms") or {}
+        wall, cpu = a.get("wall_ms") or {}, a.get("process_cpu_ms") or {}
         if not wall.get("n"):
             continue
 
@@ -99,7 +99,7 @@ def _alone(report: dict[str, Any]) -> list[tuple[str, str]]:
             (
                 f"landmarker alone, {when} the pipeline",
                 f"{wall['n']} frames: p50 {_f(wall['p50'])}, p99 {_f(wall['p99'])} ms "
-                f"(thread CPU p50 {_f(cpu.get('p50'))} ms; {a.get('threads')} threads, "
+                f"(process CPU p50 {_f(cpu.get('p50'))} ms; {a.get('threads')} threads, "
                 f"niceness {a.get('niceness')}); in the pipeline {ratio('p50')}× at p50, "
                 f"{ratio('p99')}× at p99",
             )

@@ -55,8 +55,13 @@ class CameraService(Service):
         self.driver = driver
         self.intrinsics = intrinsics if intrinsics is not None else driver.open()
         self.source = FrameSource(driver, settings.fps, threaded, on_frame=bus.wake.set)
-        self.landmarks = bus.latest(keys.LANDMARKS, wake=False)
-        self.pacer = SourcePacer(settings.pace_in_flight, settings.pace_timeout_s, LISTEN_WINDOW_S)
+        self.landmarks = bus.latest(keys.LANDMARKS)  # an answer may release a held capture
+        self.pacer: SourcePacer[Capture] = SourcePacer(
+            settings.pace_in_flight,
+            settings.pace_max_wait_ms / 1e3,
+            settings.pace_timeout_s,
+            LISTEN_WINDOW_S,
+        )
         self._next_info_ns = 0
         self.last_stamp_ns = 0
         self._last_frame_s: float | None = None
@@ -70,8 +75,11 @@ class CameraService(Service):
         if answer is not None:
             self.pacer.answered(answer.frame_seq, now_s)
         capture = self.source.poll()
-        if capture is not None and self.pacer.may_send(now_s):
-            self.pacer.sent(self.publish(capture), now_s)
+        if capture is not None:
+            self.pacer.hold(capture, now_s)
+        ready = self.pacer.release(now_s)
+        if ready is not None:
+            self.pacer.sent(self.publish(ready), now_s)
 
     def _stamped(self, stamp_ns: int) -> Header:
         return self.header(stamp_ns).model_copy(update={"stamp_ns": stamp_ns})

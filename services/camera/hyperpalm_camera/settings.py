@@ -37,12 +37,19 @@ class CameraSettings(HyperpalmSettings):
     fps: float = Field(default=30.0, gt=0.0, le=240.0)
     info_period_s: float = Field(default=1.0, gt=0.0, description="CameraInfo repeat period")
     pace_in_flight: int = Field(
-        default=2,
+        default=1,
         ge=0,
         le=30,
-        description="skip a capture while this many sent frames have no landmarks yet (the "
-        "landmarker is behind; 2 lets one frame wait behind the one in MediaPipe): frames drop "
-        "at the source, not in a queue; 0 = send every frame",
+        description="hold the newest capture while this many sent frames have no landmarks yet "
+        "(the hand landmarker is busy): frames drop at the source, not in a queue; 0 = send "
+        "every frame at once",
+    )
+    pace_max_wait_ms: float = Field(
+        default=15.0,
+        ge=0.0,
+        le=1000.0,
+        description="a held capture older than this is dropped: what reaches MediaPipe is at "
+        "most this old",
     )
     pace_timeout_s: float = Field(
         default=0.25,

@@ -17,58 +17,90 @@ from hyperpalm_schemas.hand import HandLandmarks
 FRAME_NS = 33_333_333
 
 
-def test_without_answers_every_frame_goes() -> None:
-    pacer = SourcePacer(1, 0.25, 1.0)
+def pacer(in_flight: int = 1, max_wait_s: float = 0.015) -> SourcePacer[str]:
+    return SourcePacer(in_flight, max_wait_s, answer_timeout_s=0.25, listen_window_s=1.0)
+
+
+def test_without_answers_every_frame_goes_at_once() -> None:
+    p = pacer()
     for k in range(10):
-        assert pacer.may_send(k / 30)
-        pacer.sent(k, k / 30)
-    assert pacer.skipped == 0
+        p.hold(f"frame {k}", k / 30)
+        assert p.release(k / 30) == f"frame {k}"
+        p.sent(k, k / 30)
+    assert p.skipped == 0
 
 
-def test_a_frame_waits_for_the_answer_to_the_one_before() -> None:
-    pacer = SourcePacer(1, 0.25, 1.0)
-    pacer.answered(0, 0.0)  # a landmarker is there
-    assert pacer.may_send(0.0)
-    pacer.sent(1, 0.0)
-    assert not pacer.may_send(0.033)  # frame 1 still in MediaPipe
-    pacer.answered(1, 0.050)
-    assert pacer.may_send(0.066)
-    assert pacer.skipped == 1
+def test_a_capture_waits_for_the_answer_to_the_frame_before() -> None:
+    p = pacer()
+    p.answered(0, 0.0)  # a landmarker is there
+    p.hold("a", 0.0)
+    assert p.release(0.0) == "a"
+    p.sent(1, 0.0)
+    p.hold("b", 0.033)
+    assert p.release(0.033) is None  # frame 1 still in MediaPipe
+    p.answered(1, 0.040)
+    assert p.release(0.040) == "b"  # sent the moment the landmarker is free, 7 ms old
+    assert p.skipped == 0
 
 
-def test_two_in_flight_allow_one_queued() -> None:
-    pacer = SourcePacer(2, 0.25, 1.0)
-    pacer.answered(0, 0.0)
-    pacer.sent(1, 0.0)
-    assert pacer.may_send(0.033)
-    pacer.sent(2, 0.033)
-    assert not pacer.may_send(0.066)
-    pacer.answered(2, 0.07)  # a later answer covers the frames before it (latest-only)
-    assert pacer.in_flight(0.07) == 0
+def test_a_capture_held_too_long_is_dropped_and_a_newer_one_replaces_an_older() -> None:
+    p = pacer()
+    p.answered(0, 0.0)
+    p.hold("a", 0.0)
+    assert p.release(0.0) == "a"
+    p.sent(1, 0.0)
+    p.hold("b", 0.033)
+    p.answered(1, 0.060)
+    assert p.release(0.060) is None  # 27 ms old > 15: dropped though the landmarker is free
+    assert p.skipped == 1
+    p.hold("c", 0.066)
+    assert p.release(0.066) == "c"
+    p.sent(2, 0.066)
+    p.hold("d", 0.1)
+    p.hold("e", 0.105)  # d never went: replaced
+    assert p.skipped == 2
+    p.answered(2, 0.11)
+    assert p.release(0.11) == "e"
+
+
+def test_two_in_flight_allow_one_queued_and_a_later_answer_covers_earlier_frames() -> None:
+    p = pacer(in_flight=2)
+    p.answered(0, 0.0)
+    p.sent(1, 0.0)
+    p.hold("b", 0.033)
+    assert p.release(0.033) == "b"
+    p.sent(2, 0.033)
+    p.hold("c", 0.066)
+    assert p.release(0.066) is None
+    p.answered(2, 0.07)  # latest-only: frame 1 was overwritten, 2's answer covers it
+    assert p.in_flight(0.07) == 0
 
 
 def test_a_lost_frame_blocks_only_until_its_timeout() -> None:
-    pacer = SourcePacer(1, 0.25, 1.0)
-    pacer.answered(0, 0.0)
-    pacer.sent(1, 0.0)
-    assert not pacer.may_send(0.2)
-    assert pacer.may_send(0.26)
+    p = pacer(max_wait_s=1.0)
+    p.answered(0, 0.0)
+    p.sent(1, 0.0)
+    p.hold("b", 0.1)
+    assert p.release(0.2) is None
+    assert p.release(0.26) == "b"
 
 
 def test_a_silent_landmarker_stops_the_pacing() -> None:
-    pacer = SourcePacer(1, 10.0, 1.0)
-    pacer.answered(0, 0.0)
-    pacer.sent(1, 0.0)
-    assert not pacer.may_send(0.5)
-    assert pacer.may_send(1.01)  # no answer for over the listen window: nobody to pace for
+    p = SourcePacer[str](1, 10.0, answer_timeout_s=10.0, listen_window_s=1.0)
+    p.answered(0, 0.0)
+    p.sent(1, 0.0)
+    p.hold("b", 0.5)
+    assert p.release(0.5) is None
+    assert p.release(1.01) == "b"  # no answer for over the listen window: nobody to pace for
 
 
 def test_zero_in_flight_turns_it_off() -> None:
-    pacer = SourcePacer(0, 0.25, 1.0)
-    pacer.answered(0, 0.0)
+    p = pacer(in_flight=0)
+    p.answered(0, 0.0)
     for k in range(5):
-        assert pacer.may_send(k / 30)
-        pacer.sent(k + 1, k / 30)
+        p.hold(str(k), k / 30)
+        assert p.release(k / 30) == str(k)
+        p.sent(k + 1, k / 30)
 
 
 class EveryTick:
@@ -106,17 +138,19 @@ def answer(bus: MemoryBus, frame_seq: int) -> None:
 def test_the_camera_skips_captures_while_the_landmarker_is_behind() -> None:
     bus = MemoryBus()
     drv = EveryTick()
-    svc = CameraService(bus, CameraSettings(pace_in_flight=1), drv, drv.intr, threaded=False)
+    svc = CameraService(bus, CameraSettings(), drv, drv.intr, threaded=False)
     svc.tick(0)
     answer(bus, 0)  # a landmarker is listening
-    # A landmarker that takes two frame intervals per frame: it answers every other tick.
+    # A landmarker that answers every other frame interval, between two captures; unthreaded,
+    # every tick also grabs a capture.
     for k in range(1, 31):
         svc.tick(k * FRAME_NS)
         if k % 2 == 0:
             answer(bus, bus.messages(keys.COLOR)[-1].header.seq)
-    sent = len(bus.messages(keys.COLOR))
-    assert 14 <= sent <= 17  # about every other capture
-    assert svc.pacer.skipped == 31 - sent
+            svc.tick(k * FRAME_NS + 20_000_000)  # the answer's own tick
+    sent = bus.messages(keys.COLOR)
+    assert 14 <= len(sent) <= 17  # about every other capture
+    assert svc.pacer.skipped == drv.n - len(sent)
     assert f"{svc.pacer.skipped} skipped at source" in svc.health()[1]
 
 

@@ -4,9 +4,10 @@ in-pipeline MediaPipe time against (``hyperpalm bench`` runs this before and aft
 ``python -m hyperpalm_gesture.cost FRAMES.npz --out FILE.json`` loads the frames (``images``:
 N×H×W×3 BGR, ``stamps_ms``: capture times), runs the service's landmarker in video mode over
 them at the gesture service's niceness, and writes per-frame wall time (as
-``HandLandmarks.processing_ms`` counts it: colour convert + landmarker call) and the calling
-thread's CPU time, with the process's thread count. MediaPipe's Python Tasks API exposes no
-thread setting; a CPU time close to the wall time says the inference runs on the calling thread.
+``HandLandmarks.processing_ms`` counts it: colour convert + landmarker call) and the process's
+CPU time over the call (all threads: MediaPipe runs its graph on its own), with the thread
+count. MediaPipe's Python Tasks API exposes no thread setting; CPU time near the wall time
+means one thread busy at a time.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def summary(values: list[float]) -> dict[str, float]:
 def measure(
     images: np.ndarray, stamps_ms: np.ndarray, settings: GestureSettings, passes: int = 1
 ) -> dict[str, Any]:
-    """Wall and thread-CPU milliseconds per frame of the landmarker alone (first pass's first
+    """Wall and process-CPU milliseconds per frame of the landmarker alone (first pass's first
     frame left out: it builds the graph's buffers)."""
     wall: list[float] = []
     cpu: list[float] = []
@@ -60,9 +61,9 @@ def measure(
         span = int(stamps_ms[-1] - stamps_ms[0]) + 1000 if len(stamps_ms) else 0
         for p in range(passes):
             for k, (image, stamp) in enumerate(zip(images, stamps_ms, strict=True)):
-                t0, c0 = time.perf_counter(), time.thread_time()
+                t0, c0 = time.perf_counter(), time.process_time()
                 hands = landmarker.detect(np.ascontiguousarray(image), int(stamp) + offset)
-                c1, t1 = time.thread_time(), time.perf_counter()
+                c1, t1 = time.process_time(), time.perf_counter()
                 if p == 0 and k == 0:
                     continue
                 wall.append((t1 - t0) * 1e3)
@@ -74,7 +75,7 @@ def measure(
         "frames": len(wall),
         "hands_found": detected,
         "wall_ms": summary(wall),
-        "thread_cpu_ms": summary(cpu),
+        "process_cpu_ms": summary(cpu),
         "threads": threads,
         "niceness": os.getpriority(os.PRIO_PROCESS, 0) if hasattr(os, "getpriority") else 0,
     }

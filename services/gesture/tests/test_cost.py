@@ -35,7 +35,7 @@ def test_cost_times_every_frame_but_the_first_and_finds_the_hands(
     assert r["frames"] == 15  # 2 passes of 8, the very first left out
     assert 10 <= r["hands_found"] <= 12  # the photo's hand in 5-6 of 7/8 frames per pass
     assert r["wall_ms"]["n"] == 15 and r["wall_ms"]["p50"] > 0.0
-    assert r["thread_cpu_ms"]["p50"] > 0.0 and r["threads"] >= 1
+    assert r["process_cpu_ms"]["p50"] > 0.0 and r["threads"] >= 1
 
 
 def _env() -> dict[str, str]:
