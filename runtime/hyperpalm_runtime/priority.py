@@ -45,3 +45,18 @@ def renice_process(increment: int) -> int | None:
         if tid in (0, os.getpid()):
             result = new
     return result if result is not None else os.getpriority(os.PRIO_PROCESS, 0)
+
+
+def set_realtime_process(priority: int) -> int:
+    """SCHED_FIFO at ``priority`` for every thread of the process; how many took it."""
+    done = 0
+    for tid in thread_ids():
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+        except ProcessLookupError:
+            continue
+        except (AttributeError, OSError) as exc:
+            log.info("SCHED_FIFO %d refused for thread %d (%s)", priority, tid, exc)
+            return done
+        done += 1
+    return done

@@ -23,7 +23,7 @@ from typing import ClassVar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.params import ParamServer
-from hyperpalm_runtime.priority import renice_process
+from hyperpalm_runtime.priority import renice_process, set_realtime_process
 from hyperpalm_runtime.rate import LoopStats
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import Header, Health, HealthStatus, keys
@@ -222,13 +222,16 @@ def run_service(
     settings: RuntimeSettings | None = None,
     realtime_priority: int = 0,
     nice: int = 0,
+    realtime_all_threads: bool = False,
 ) -> None:
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
     ``realtime_priority`` > 0 asks for SCHED_FIFO (loop and Zenoh threads) where permitted.
     ``nice`` is added to the niceness of every thread the process has or starts (negative where
     permitted), before Zenoh opens, so a service's ordinary threads yield to, or are preferred
-    over, the other ordinary work on the machine (a browser, say).
+    over, the other ordinary work on the machine (a browser, say). ``realtime_all_threads``:
+    the threads the service built (a library's workers, such as MediaPipe's graph) get
+    ``realtime_priority`` too, where otherwise they stay ordinary.
     A configuration mistake (in either settings, or one the service's constructor finds) ends
     the process with one line naming the setting and exit code 2.
     """
@@ -265,7 +268,9 @@ def run_service(
     # cyclic collector from walking it again, so its pauses stay short inside the loop.
     gc.collect()
     gc.freeze()
-    if rt:
+    if rt and realtime_all_threads:
+        set_realtime_process(priority)
+    elif rt:
         set_realtime(priority)
     log.info("%s: loop %s", runner.service.name, f"SCHED_FIFO {priority}" if rt else "ordinary")
 

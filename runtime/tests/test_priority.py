@@ -38,3 +38,28 @@ def test_renice_moves_every_thread_and_threads_started_later_inherit() -> None:
     main = r["before"][str(r["pid"])]
     assert r["main"] == min(19, main + 3)
     assert r["later"] == [min(19, main + 3)]
+
+
+FIFO_CHILD = """
+import json, os, threading
+from hyperpalm_runtime.priority import set_realtime_process, thread_ids
+started = threading.Event(); done = threading.Event()
+def idle(): started.set(); done.wait()
+threading.Thread(target=idle, daemon=True).start(); started.wait()
+took = set_realtime_process(1)
+policies = [os.sched_getscheduler(t) for t in thread_ids()]
+print(json.dumps({"took": took, "policies": policies, "fifo": os.SCHED_FIFO}))
+done.set()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread policy is Linux's")
+def test_realtime_for_the_process_reaches_threads_it_had_already() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", FIFO_CHILD], capture_output=True, text=True, check=True, timeout=60
+    ).stdout
+    r = json.loads(out)
+    if r["took"] == 0:
+        pytest.skip("SCHED_FIFO not permitted here (needs root, CAP_SYS_NICE or an rtprio limit)")
+    assert r["took"] == len(r["policies"]) >= 2
+    assert set(r["policies"]) == {r["fifo"]}

@@ -180,6 +180,11 @@ def main() -> None:
     with exit_on_config_error("hyperpalm-gesture"):
         settings = GestureSettings()
     try:
-        run_service(lambda bus: GestureService(bus, settings), nice=settings.nice)
+        run_service(
+            lambda bus: GestureService(bus, settings),
+            realtime_priority=settings.realtime_priority,
+            nice=settings.nice,
+            realtime_all_threads=True,
+        )
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -44,6 +44,13 @@ class GestureSettings(HyperpalmSettings):
         "or CAP_SYS_NICE, else ignored): MediaPipe is preferred over ordinary work such as the "
         "operator's browser, but stays below the real-time loops",
     )
+    realtime_priority: int = Field(
+        default=0,
+        ge=0,
+        le=7,
+        description="SCHED_FIFO priority for all its threads (MediaPipe's graph included) where "
+        "permitted, below every other real-time loop (camera 8); 0 = ordinary, at `nice`",
+    )
     profile: str | None = Field(
         default=None,
         description="a user's gesture profile from `hyperpalm enrol` (name or .npz path)",
