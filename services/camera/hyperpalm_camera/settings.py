@@ -45,11 +45,11 @@ class CameraSettings(HyperpalmSettings):
         "every frame at once",
     )
     pace_max_wait_ms: float = Field(
-        default=15.0,
+        default=40.0,
         ge=0.0,
         le=1000.0,
-        description="a held capture older than this is dropped: what reaches MediaPipe is at "
-        "most this old",
+        description="a held capture older than this is dropped (a newer capture replaces it "
+        "sooner at 30 fps): what reaches MediaPipe is at most this old",
     )
     pace_timeout_s: float = Field(
         default=0.25,
