@@ -4,12 +4,9 @@ The gesture service answers each colour frame it processes with landmarks carryi
 frame's ``seq``. A frame sent while the landmarker is still busy would wait behind it, and a
 newer one arriving meanwhile would overwrite it there (latest-only): its encode and transport
 spent for nothing, and the frame that does get processed is as old as the wait. So the camera
-holds the newest capture while ``max_in_flight`` sent frames are unanswered, and drops it when
-a newer capture replaces it or it has waited ``max_wait_s``: what reaches MediaPipe is at most
-``max_wait_s`` old, however slow the machine. It sends the held capture when the answer comes,
-or earlier, once the newest frame in flight has been out for as long as the landmarker takes a
-frame (its ``processing_ms``, averaged): that capture then arrives as the landmarker comes free,
-rather than a round trip after it, so waiting for the answer costs the landmarker no idle time.
+holds the newest capture while ``max_in_flight`` sent frames are unanswered, sends it when the
+answer comes, and drops it (a newer capture replaces it, or it has waited ``max_wait_s``):
+what reaches MediaPipe is at most ``max_wait_s`` old, however slow the machine.
 
 Nothing here stalls the camera: a frame unanswered for ``answer_timeout_s`` counts as lost,
 and with no answer heard for ``listen_window_s`` (no gesture service running, or it died) the
@@ -22,8 +19,6 @@ from collections import deque
 from typing import Generic, TypeVar
 
 T = TypeVar("T")
-WORK_SMOOTHING = 0.2
-"""Weight of the newest frame in the landmarker's averaged time per frame."""
 
 
 class SourcePacer(Generic[T]):
@@ -47,20 +42,15 @@ class SourcePacer(Generic[T]):
         self._answered_seq = -1
         self._answered_at: float | None = None
         self._held: tuple[T, float] | None = None
-        self._work_s: float | None = None  # the landmarker's time per frame, averaged
 
     def sent(self, seq: int, now_s: float) -> None:
         """A frame left with this ``seq``."""
         self._in_flight.append((seq, now_s))
 
-    def answered(self, frame_seq: int, now_s: float, work_s: float | None = None) -> None:
-        """Landmarks for the frame ``frame_seq`` arrived (it and every earlier one are done),
-        ``work_s`` what the landmarker spent on it."""
+    def answered(self, frame_seq: int, now_s: float) -> None:
+        """Landmarks for the frame ``frame_seq`` arrived (it and every earlier one are done)."""
         self._answered_seq = max(self._answered_seq, frame_seq)
         self._answered_at = now_s
-        if work_s is not None and work_s > 0.0:  # 0: the sender did not say
-            w = self._work_s
-            self._work_s = work_s if w is None else w + WORK_SMOOTHING * (work_s - w)
 
     def in_flight(self, now_s: float) -> int:
         """Frames sent, not answered, and not yet given up as lost."""
@@ -96,12 +86,7 @@ class SourcePacer(Generic[T]):
             self._held = None
             self.skipped += 1
             return None
-        busy = self.in_flight(now_s)
-        if busy < self.max_in_flight or (busy == self.max_in_flight and self._due(now_s)):
+        if self.in_flight(now_s) < self.max_in_flight:
             self._held = None
             return capture
         return None
-
-    def _due(self, now_s: float) -> bool:
-        """The newest frame in flight has been out about as long as the landmarker takes."""
-        return self._work_s is not None and now_s - self._in_flight[-1][1] >= self._work_s

@@ -73,7 +73,7 @@ class CameraService(Service):
         now_s = now_ns / 1e9
         answer = self.landmarks.take()
         if answer is not None:
-            self.pacer.answered(answer.frame_seq, now_s, answer.processing_ms / 1e3)
+            self.pacer.answered(answer.frame_seq, now_s)
         capture = self.source.poll()
         if capture is not None:
             self.pacer.hold(capture, now_s)

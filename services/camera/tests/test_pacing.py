@@ -43,22 +43,6 @@ def test_a_capture_waits_for_the_answer_to_the_frame_before() -> None:
     assert p.skipped == 0
 
 
-def test_the_held_capture_leaves_early_to_arrive_as_the_landmarker_comes_free() -> None:
-    p = pacer(max_wait_s=0.040)
-    p.answered(0, 0.0, work_s=0.025)  # the landmarker takes 25 ms a frame
-    p.hold("a", 0.0)
-    assert p.release(0.0) == "a"
-    p.sent(1, 0.0)
-    p.hold("b", 0.020)
-    assert p.release(0.020) is None  # frame 1 has been out 20 ms of its ~25
-    assert p.release(0.026) == "b"  # sent before 1's answer: no round trip of idle landmarker
-    p.sent(2, 0.026)
-    p.hold("c", 0.053)
-    assert p.release(0.053) is None  # two in flight: only one may leave early
-    p.answered(1, 0.055, work_s=0.025)
-    assert p.release(0.055) == "c"  # 2 has been out 29 ms >= 25
-
-
 def test_a_capture_held_too_long_is_dropped_and_a_newer_one_replaces_an_older() -> None:
     p = pacer()
     p.answered(0, 0.0)
@@ -141,12 +125,12 @@ class EveryTick:
         pass
 
 
-def answer(bus: MemoryBus, frame_seq: int, processing_ms: float = 60.0) -> None:
+def answer(bus: MemoryBus, frame_seq: int) -> None:
     bus.publish(
         keys.LANDMARKS,
         HandLandmarks(
             header=Header.make("gesture", frame_seq), frame_seq=frame_seq, image_width=640,
-            image_height=480, detected=False, processing_ms=processing_ms,
+            image_height=480, detected=False, processing_ms=40.0,
         ),
     )  # fmt: skip
 
