@@ -363,6 +363,6 @@ def test_the_real_time_loops_may_raise_their_priority() -> None:
 
 
 def test_the_gesture_service_may_raise_its_ordinary_priority() -> None:
-    # Its default niceness -10 (MediaPipe preferred over the operator's browser) needs the cap.
+    # Its default nice -5 (MediaPipe preferred over the operator's browser) needs the cap.
     gesture = _resolved(STACKS["operator"])["gesture"]
     assert "SYS_NICE" in gesture.get("cap_add", [])

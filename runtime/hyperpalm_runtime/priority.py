@@ -23,14 +23,6 @@ def thread_ids() -> list[int]:
         return [0]
 
 
-def set_niceness_process(niceness: int) -> int | None:
-    """Set every thread's niceness to ``niceness`` (as ``renice``, whatever it was started
-    at); the main thread's, or None if refused (lowering it needs root or CAP_SYS_NICE)."""
-    if not hasattr(os, "getpriority"):
-        return None
-    return renice_process(max(-20, min(19, niceness)) - os.getpriority(os.PRIO_PROCESS, 0))
-
-
 def renice_process(increment: int) -> int | None:
     """Add ``increment`` to the niceness of every thread (as ``nice -n`` does to a command, and
     clamped to -20..19); the main thread's new niceness, or None if refused (lowering it needs

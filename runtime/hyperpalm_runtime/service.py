@@ -23,7 +23,7 @@ from typing import ClassVar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.params import ParamServer
-from hyperpalm_runtime.priority import renice_process, set_niceness_process, set_realtime_process
+from hyperpalm_runtime.priority import renice_process, set_realtime_process
 from hyperpalm_runtime.rate import LoopStats
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import Header, Health, HealthStatus, keys
@@ -223,15 +223,13 @@ def run_service(
     realtime_priority: int = 0,
     nice: int = 0,
     realtime_all_threads: bool = False,
-    niceness: int | None = None,
 ) -> None:
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
     ``realtime_priority`` > 0 asks for SCHED_FIFO (loop and Zenoh threads) where permitted.
     ``nice`` is added to the niceness of every thread the process has or starts (negative where
     permitted), before Zenoh opens, so a service's ordinary threads yield to, or are preferred
-    over, the other ordinary work on the machine (a browser, say); ``niceness`` sets it instead,
-    whatever the process was started at. ``realtime_all_threads``:
+    over, the other ordinary work on the machine (a browser, say). ``realtime_all_threads``:
     the threads the service built (a library's workers, such as MediaPipe's graph) get
     ``realtime_priority`` too, where otherwise they stay ordinary.
     A configuration mistake (in either settings, or one the service's constructor finds) ends
@@ -248,8 +246,8 @@ def run_service(
     )
     # Zenoh callbacks and the loop share the GIL: hand it over sooner than CPython's 5 ms.
     sys.setswitchinterval(settings.switch_interval_ms / 1e3)
-    if nice or niceness is not None:
-        now = set_niceness_process(niceness) if niceness is not None else renice_process(nice)
+    if nice:
+        now = renice_process(nice)
         if now is not None:
             log.info("%s: niceness %d", program, now)
     priority = realtime_priority if settings.realtime else 0

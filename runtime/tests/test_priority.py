@@ -63,18 +63,3 @@ def test_realtime_for_the_process_reaches_threads_it_had_already() -> None:
         pytest.skip("SCHED_FIFO not permitted here (needs root, CAP_SYS_NICE or an rtprio limit)")
     assert r["took"] == len(r["policies"]) >= 2
     assert set(r["policies"]) == {r["fifo"]}
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread niceness is Linux's")
-def test_set_niceness_reaches_a_value_whatever_the_start() -> None:
-    child = (
-        "import os; from hyperpalm_runtime.priority import set_niceness_process, thread_ids; "
-        "print(set_niceness_process(17), sorted({os.getpriority(os.PRIO_PROCESS, t) "
-        "for t in thread_ids()}))"
-    )
-    for start in ("0", "5"):
-        out = subprocess.run(
-            ["nice", "-n", start, sys.executable, "-c", child],
-            capture_output=True, text=True, check=True, timeout=60,
-        ).stdout.split(maxsplit=1)  # fmt: skip
-        assert out == ["17", "[17]\n"], start

@@ -37,12 +37,12 @@ class CameraSettings(HyperpalmSettings):
     fps: float = Field(default=30.0, gt=0.0, le=240.0)
     info_period_s: float = Field(default=1.0, gt=0.0, description="CameraInfo repeat period")
     pace_in_flight: int = Field(
-        default=1,
+        default=0,
         ge=0,
         le=30,
         description="hold the newest capture while this many sent frames have no landmarks yet "
-        "(the hand landmarker is busy): frames drop at the source, not in a queue; 0 = send "
-        "every frame at once",
+        "(the hand landmarker is busy): frames drop at the source, not in a queue; 1 where "
+        "MediaPipe cannot keep up with the camera (docs/benchmark.md); 0 = send every frame",
     )
     pace_max_wait_ms: float = Field(
         default=40.0,

@@ -138,7 +138,7 @@ def answer(bus: MemoryBus, frame_seq: int) -> None:
 def test_the_camera_skips_captures_while_the_landmarker_is_behind() -> None:
     bus = MemoryBus()
     drv = EveryTick()
-    svc = CameraService(bus, CameraSettings(), drv, drv.intr, threaded=False)
+    svc = CameraService(bus, CameraSettings(pace_in_flight=1), drv, drv.intr, threaded=False)
     svc.tick(0)
     answer(bus, 0)  # a landmarker is listening
     # A landmarker that answers every other frame interval, between two captures; unthreaded,
@@ -157,7 +157,7 @@ def test_the_camera_skips_captures_while_the_landmarker_is_behind() -> None:
 def test_the_camera_sends_every_frame_with_no_landmarker() -> None:
     bus = MemoryBus()
     drv = EveryTick()
-    svc = CameraService(bus, CameraSettings(), drv, drv.intr, threaded=False)
+    svc = CameraService(bus, CameraSettings(pace_in_flight=1), drv, drv.intr, threaded=False)
     for k in range(30):
         svc.tick(k * FRAME_NS)
     assert len(bus.messages(keys.COLOR)) == 30

@@ -24,7 +24,7 @@ import numpy as np
 
 from hyperpalm_gesture.landmarker import HandLandmarker
 from hyperpalm_gesture.settings import GestureSettings
-from hyperpalm_runtime.priority import set_niceness_process, thread_ids
+from hyperpalm_runtime.priority import renice_process, thread_ids
 
 
 def summary(values: list[float]) -> dict[str, float]:
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--passes", type=int, default=1, help="times over the frames")
     args = p.parse_args(argv)
     settings = GestureSettings()
-    set_niceness_process(settings.niceness)  # as the service runs
+    renice_process(settings.nice)  # as the service runs
     with np.load(args.frames) as data:
         images, stamps = data["images"], data["stamps_ms"]
     result = measure(images, stamps, settings, args.passes)

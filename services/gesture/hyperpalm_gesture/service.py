@@ -175,15 +175,15 @@ def main() -> None:
     The loop is not real-time: MediaPipe does half a core of inference on the calling thread,
     and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among them, for
     no gain in latency (docs/benchmark.md, goal 3). It runs at a raised ordinary priority
-    instead (``niceness``, default -10), so a browser or other ordinary work on the machine
-    waits for it rather than the other way round."""
+    instead (``nice``, default -5), so a browser or other ordinary work on the machine waits
+    for it rather than the other way round."""
     with exit_on_config_error("hyperpalm-gesture"):
         settings = GestureSettings()
     try:
         run_service(
             lambda bus: GestureService(bus, settings),
             realtime_priority=settings.realtime_priority,
-            niceness=settings.niceness,
+            nice=settings.nice,
             realtime_all_threads=True,
         )
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:

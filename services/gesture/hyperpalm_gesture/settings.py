@@ -36,21 +36,20 @@ class GestureSettings(HyperpalmSettings):
         default=0, ge=0, le=4096, description="pad frames smaller than this (px) before detection"
     )
     threads: int = Field(default=1, ge=1, le=8, description="onnxruntime threads")
-    niceness: int = Field(
-        default=-10,
+    nice: int = Field(
+        default=-5,
         ge=-20,
         le=19,
-        description="the niceness every thread of the process runs at, whatever it was started "
-        "at (negative needs root or CAP_SYS_NICE, else it stays as inherited): MediaPipe is "
-        "preferred over ordinary work such as the operator's browser (Chromium runs its "
-        "renderer at 0 and its GPU process at -8), while every real-time loop preempts it",
+        description="added to the process's niceness at start, every thread (as nice -n; "
+        "negative needs root or CAP_SYS_NICE, else ignored): MediaPipe is preferred over "
+        "ordinary work such as the operator's browser, while every real-time loop preempts it",
     )
     realtime_priority: int = Field(
         default=0,
         ge=0,
         le=7,
         description="SCHED_FIFO priority for all its threads (MediaPipe's graph included) where "
-        "permitted, below every other real-time loop (camera 8); 0 = ordinary, at `niceness` "
+        "permitted, below every other real-time loop (camera 8); 0 = ordinary, at `nice` "
         "(4 made the gait's lateness p99 11-14 ms on 2 shared cores, docs/benchmark.md)",
     )
     profile: str | None = Field(
