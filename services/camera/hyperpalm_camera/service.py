@@ -1,10 +1,11 @@
 """The camera service: publishes colour, aligned depth and camera info from one driver.
 
-Subscribes to ``keys.LANDMARKS`` (only their ``frame_seq``: a capture is skipped while the
-hand landmarker is still busy with earlier frames, ``pacing.py``). Publishes ``keys.COLOR``
-(bgr8), ``keys.DEPTH`` (``frame_seq`` = the colour frame's header seq) when the source has
-depth, and ``keys.CAMERA_INFO`` (with the driver's ``input_source``: live or synthetic) at
-start and every ``info_period_s``. Every header is stamped with the capture time.
+Subscribes to ``keys.LANDMARKS`` (only their ``frame_seq``: with pacing on, a capture is held
+or skipped while the hand landmarker is still busy with earlier frames, ``pacing.py``).
+Publishes ``keys.COLOR`` (bgr8), ``keys.DEPTH`` (``frame_seq`` = the colour frame's header seq)
+when the source has depth, and ``keys.CAMERA_INFO`` (with the driver's ``input_source``: live
+or synthetic) at start and every ``info_period_s``. Every header is stamped with the capture
+time.
 """
 
 from __future__ import annotations
@@ -55,7 +56,8 @@ class CameraService(Service):
         self.driver = driver
         self.intrinsics = intrinsics if intrinsics is not None else driver.open()
         self.source = FrameSource(driver, settings.fps, threaded, on_frame=bus.wake.set)
-        self.landmarks = bus.latest(keys.LANDMARKS)  # an answer may release a held capture
+        # With pacing on, an answer may release a held capture: it wakes the loop.
+        self.landmarks = bus.latest(keys.LANDMARKS, wake=settings.pace_in_flight > 0)
         self.pacer: SourcePacer[Capture] = SourcePacer(
             settings.pace_in_flight,
             settings.pace_max_wait_ms / 1e3,
