@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
+from hyperpalm_runtime.stats import dist
 from hyperpalm_schemas import keys
 from hyperpalm_tools.bench_collect import HealthSample, Recording, Seen
 
@@ -46,23 +46,6 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("end to end → servo write", "capture stamp → first joint states carrying the frame"),
     ("all but MediaPipe", "end to end → joint targets, minus the landmarker's time"),
 )
-
-
-def dist(values: Iterable[float]) -> dict[str, float]:
-    """n, p50, p95, p99, mean and max of ``values`` (NaN for an empty set)."""
-    a = np.asarray(list(values), dtype=np.float64)
-    if a.size == 0:
-        nan = float("nan")
-        return {"n": 0, "p50": nan, "p95": nan, "p99": nan, "mean": nan, "max": nan}
-    p50, p95, p99 = np.percentile(a, [50, 95, 99])
-    return {
-        "n": int(a.size),
-        "p50": float(p50),
-        "p95": float(p95),
-        "p99": float(p99),
-        "mean": float(a.mean()),
-        "max": float(a.max()),
-    }
 
 
 def first_by_origin(items: list[Seen]) -> dict[int, Seen]:

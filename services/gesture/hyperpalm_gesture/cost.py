@@ -25,20 +25,7 @@ import numpy as np
 from hyperpalm_gesture.landmarker import HandLandmarker
 from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_runtime.priority import renice_process, thread_ids
-
-
-def summary(values: list[float]) -> dict[str, float]:
-    a = np.asarray(values, dtype=np.float64)
-    if a.size == 0:
-        return {"n": 0}
-    p50, p95, p99 = np.percentile(a, [50, 95, 99])
-    return {
-        "n": int(a.size),
-        "p50": float(p50),
-        "p95": float(p95),
-        "p99": float(p99),
-        "mean": float(a.mean()),
-    }
+from hyperpalm_runtime.stats import dist
 
 
 def measure(
@@ -49,14 +36,7 @@ def measure(
     wall: list[float] = []
     cpu: list[float] = []
     detected = 0
-    with HandLandmarker(
-        settings.task_path,
-        video=True,
-        max_hands=settings.max_hands,
-        min_detection_confidence=settings.min_detection_confidence,
-        min_presence_confidence=settings.min_presence_confidence,
-        min_tracking_confidence=settings.min_tracking_confidence,
-    ) as landmarker:
+    with HandLandmarker.for_settings(settings) as landmarker:
         offset = 0
         span = int(stamps_ms[-1] - stamps_ms[0]) + 1000 if len(stamps_ms) else 0
         for p in range(passes):
@@ -74,8 +54,8 @@ def measure(
     return {
         "frames": len(wall),
         "hands_found": detected,
-        "wall_ms": summary(wall),
-        "process_cpu_ms": summary(cpu),
+        "wall_ms": dist(wall),
+        "process_cpu_ms": dist(cpu),
         "threads": threads,
         "niceness": os.getpriority(os.PRIO_PROCESS, 0) if hasattr(os, "getpriority") else 0,
     }

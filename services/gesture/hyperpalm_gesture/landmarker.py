@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from hyperpalm_gesture.model_bundle import require_task
+
+if TYPE_CHECKING:
+    from hyperpalm_gesture.settings import GestureSettings
 
 Handedness = Literal["Left", "Right"]
 
@@ -66,6 +69,18 @@ class HandLandmarker:
         self._landmarker: Any = vision.HandLandmarker.create_from_options(options)
         self.video = video
         self._last_ms = -1
+
+    @classmethod
+    def for_settings(cls, settings: GestureSettings) -> HandLandmarker:
+        """The gesture service's landmarker: video mode, with its model and thresholds."""
+        return cls(
+            settings.task_path,
+            video=True,
+            max_hands=settings.max_hands,
+            min_detection_confidence=settings.min_detection_confidence,
+            min_presence_confidence=settings.min_presence_confidence,
+            min_tracking_confidence=settings.min_tracking_confidence,
+        )
 
     def detect(self, bgr: npt.NDArray[np.uint8], timestamp_ms: int = 0) -> list[HandDetection]:
         """Hands in one BGR frame, best first. In video mode timestamps are forced to rise."""

@@ -62,14 +62,7 @@ class GestureService(Service):
         self.settings = settings
         self.frames = bus.latest(keys.COLOR)
         # Models load here, not at import: a missing bundle fails the start with a clear error.
-        self.landmarker = landmarker or HandLandmarker(
-            settings.task_path,
-            video=True,
-            max_hands=settings.max_hands,
-            min_detection_confidence=settings.min_detection_confidence,
-            min_presence_confidence=settings.min_presence_confidence,
-            min_tracking_confidence=settings.min_tracking_confidence,
-        )
+        self.landmarker = landmarker or HandLandmarker.for_settings(settings)
         self.classifier = classifier or GestureClassifier(
             settings.model_path, settings.threshold, settings.threads
         )
