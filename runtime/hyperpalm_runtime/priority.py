@@ -4,15 +4,49 @@ On Linux niceness belongs to each thread, and a thread starts with its creator's
 before a service starts (numpy, onnxruntime, MediaPipe) may already have started threads, so
 ``renice_process`` walks ``/proc/self/task`` rather than calling ``os.nice`` on one thread.
 SCHED_FIFO threads ignore niceness; it orders the ordinary ones against each other.
+
+A real-time service must have no ordinary thread that takes the GIL: when such a thread is
+preempted by ordinary work (a browser, a busy process) while it holds the GIL, the real-time loop
+waits for it, for as long as the scheduler keeps it off the CPU (priority inversion through the
+GIL). Zenoh runs each Python callback on a thread of its own that it starts on demand, ordinary,
+so every bus callback calls ``adopt_callback_priority`` first.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import threading
 from pathlib import Path
 
 log = logging.getLogger("hyperpalm.priority")
+
+_callback_priority = 0
+_adopted = threading.local()
+
+
+def set_callback_priority(priority: int) -> None:
+    """The SCHED_FIFO priority every bus callback thread takes on its next call (0: ordinary)."""
+    global _callback_priority
+    _callback_priority = priority
+
+
+def callback_priority() -> int:
+    return _callback_priority
+
+
+def adopt_callback_priority() -> None:
+    """Give the calling thread the process's callback priority, once per thread and change
+    (a thread-local read on every later call)."""
+    wanted = _callback_priority
+    if getattr(_adopted, "priority", 0) == wanted:
+        return
+    _adopted.priority = wanted
+    policy = os.SCHED_FIFO if wanted > 0 else os.SCHED_OTHER
+    try:
+        os.sched_setscheduler(0, policy, os.sched_param(wanted))
+    except (AttributeError, OSError) as exc:
+        log.debug("callback thread: SCHED_FIFO %d refused (%s)", wanted, exc)
 
 
 def thread_ids() -> list[int]:

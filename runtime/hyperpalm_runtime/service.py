@@ -23,7 +23,11 @@ from typing import ClassVar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.params import ParamServer
-from hyperpalm_runtime.priority import renice_process, set_realtime_process
+from hyperpalm_runtime.priority import (
+    renice_process,
+    set_callback_priority,
+    set_realtime_process,
+)
 from hyperpalm_runtime.rate import LoopStats
 from hyperpalm_runtime.settings import HyperpalmSettings, RuntimeSettings
 from hyperpalm_schemas import Header, Health, HealthStatus, keys
@@ -222,16 +226,19 @@ def run_service(
     settings: RuntimeSettings | None = None,
     realtime_priority: int = 0,
     nice: int = 0,
-    realtime_all_threads: bool = False,
 ) -> None:
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
-    ``realtime_priority`` > 0 asks for SCHED_FIFO (loop and Zenoh threads) where permitted.
+    ``realtime_priority`` > 0 asks for SCHED_FIFO where permitted, for every thread of the
+    process: the loop, Zenoh's, the bus callbacks' (as they start, ``priority.py``) and the
+    ones the service built (a driver's grab thread, a worker, a library's graph such as
+    MediaPipe's), once it is built. An ordinary thread in a real-time process would make the
+    loop wait whenever it is preempted holding the GIL. Work that must not run at real-time
+    priority (the sim's renderer) runs in a child process, started ordinary while the service
+    builds.
     ``nice`` is added to the niceness of every thread the process has or starts (negative where
     permitted), before Zenoh opens, so a service's ordinary threads yield to, or are preferred
-    over, the other ordinary work on the machine (a browser, say). ``realtime_all_threads``:
-    the threads the service built (a library's workers, such as MediaPipe's graph) get
-    ``realtime_priority`` too, where otherwise they stay ordinary.
+    over, the other ordinary work on the machine (a browser, say).
     A configuration mistake (in either settings, or one the service's constructor finds) ends
     the process with one line naming the setting and exit code 2.
     """
@@ -254,9 +261,11 @@ def run_service(
     # Zenoh's threads (started by the session) inherit the policy: the commands a real-time
     # loop reads must not wait behind ordinary work in the callbacks that decode them.
     rt = priority > 0 and set_realtime(priority)
+    if rt:
+        set_callback_priority(priority)
     bus = ZenohBus(settings)
     if rt:
-        set_realtime(0)  # drivers' own threads (e.g. the sim's renderer) stay ordinary
+        set_realtime(0)  # what the service builds starts ordinary: child processes stay so
     try:
         with exit_on_config_error(program):
             service = build(bus)
@@ -268,10 +277,8 @@ def run_service(
     # cyclic collector from walking it again, so its pauses stay short inside the loop.
     gc.collect()
     gc.freeze()
-    if rt and realtime_all_threads:
+    if rt:
         set_realtime_process(priority)
-    elif rt:
-        set_realtime(priority)
     log.info("%s: loop %s", runner.service.name, f"SCHED_FIFO {priority}" if rt else "ordinary")
 
     def on_signal(_sig: int, _frame: object) -> None:

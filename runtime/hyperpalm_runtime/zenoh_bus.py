@@ -13,6 +13,7 @@ from typing import Any, TypeVar
 import zenoh
 
 from hyperpalm_runtime.bus import Bus, QueryHandler, RawHandler
+from hyperpalm_runtime.priority import adopt_callback_priority
 from hyperpalm_runtime.settings import RuntimeSettings
 from hyperpalm_schemas import DecodeError, Message, decode, encode, keys
 
@@ -194,6 +195,7 @@ class ZenohBus(Bus):
 
     def subscribe_raw(self, pattern: str, handler: RawHandler) -> None:
         def callback(sample: zenoh.Sample) -> None:
+            adopt_callback_priority()
             try:
                 handler(str(sample.key_expr), sample.payload.to_bytes())
             except Exception as exc:  # a handler bug must not kill zenoh's thread
@@ -203,6 +205,7 @@ class ZenohBus(Bus):
 
     def declare_queryable(self, key: str, reply: Callable[[], Message]) -> None:
         def on_query(query: zenoh.Query) -> None:
+            adopt_callback_priority()
             try:
                 query.reply(key, encode(reply()))
             except Exception as exc:
@@ -226,6 +229,7 @@ class ZenohBus(Bus):
 
     def serve(self, key: str, handler: QueryHandler) -> None:
         def on_query(query: zenoh.Query) -> None:
+            adopt_callback_priority()
             payload = query.payload.to_bytes() if query.payload is not None else None
             answered = threading.Event()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -63,3 +64,46 @@ def test_realtime_for_the_process_reaches_threads_it_had_already() -> None:
         pytest.skip("SCHED_FIFO not permitted here (needs root, CAP_SYS_NICE or an rtprio limit)")
     assert r["took"] == len(r["policies"]) >= 2
     assert set(r["policies"]) == {r["fifo"]}
+
+
+CALLBACK_CHILD = """
+import json, os, threading, time
+from hyperpalm_runtime.priority import set_callback_priority
+from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for
+from hyperpalm_runtime.zenoh_bus import ZenohBus
+seen = {}
+def handler(key, payload):
+    seen.setdefault(payload.decode(), os.sched_getscheduler(0))
+with loopback_router() as endpoint:
+    bus = ZenohBus(peer_settings(endpoint))
+    bus.subscribe_raw("hyperpalm/test/**", handler)
+    for priority in (0, 2, 0):
+        set_callback_priority(priority)
+        tag = f"{len(seen)}:{priority}"
+        while not wait_for(lambda: tag in seen, timeout_s=0.2):
+            bus.put_raw("hyperpalm/test/x", tag.encode())
+    bus.close()
+print(json.dumps({"seen": seen, "fifo": os.SCHED_FIFO, "other": os.SCHED_OTHER}))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread policy is Linux's")
+def test_bus_callbacks_run_at_the_priority_set_for_them_however_zenoh_started_their_thread() -> (
+    None
+):
+    """Zenoh starts an ordinary Python thread per callback; in a real-time service an ordinary
+    thread holding the GIL would make the loop wait (priority inversion)."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except OSError:
+        pytest.skip("SCHED_FIFO not permitted here (needs root, CAP_SYS_NICE or an rtprio limit)")
+    out = subprocess.run(
+        [sys.executable, "-c", CALLBACK_CHILD],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    ).stdout
+    r = json.loads(out)
+    assert r["seen"] == {"0:0": r["other"], "1:2": r["fifo"], "2:0": r["other"]}

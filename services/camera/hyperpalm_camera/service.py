@@ -26,7 +26,7 @@ from hyperpalm_schemas.camera_model import Intrinsics
 
 REALTIME_PRIORITY = 8
 """SCHED_FIFO priority asked for where permitted (below the gait, 20, and the servo bridge, 12):
-the publishing loop (the grab thread stays ordinary): a frame leaves as soon as it is captured."""
+the publishing loop and the grab thread: a frame leaves as soon as it is captured."""
 
 STALE_S = 1.0  # no frame for this long (unplugged, stalled) degrades health
 LISTEN_WINDOW_S = 1.0

@@ -165,11 +165,11 @@ def _tuples(a: npt.NDArray[np.float64]) -> list[tuple[float, float, float]]:
 def main() -> None:
     """Process entry point (``python -m hyperpalm_gesture``).
 
-    The loop is not real-time: MediaPipe does half a core of inference on the calling thread,
-    and at SCHED_FIFO it crowds out the ordinary threads around it, the gait's among them, for
-    no gain in latency (docs/benchmark.md, goal 3). It runs at a raised ordinary priority
-    instead (``nice``, default -5), so a browser or other ordinary work on the machine waits
-    for it rather than the other way round."""
+    Every thread, MediaPipe's graph included, runs SCHED_FIFO where permitted
+    (``realtime_priority``, default 5: below every other loop on the path, so the gait and the
+    bridge still preempt it), else at a raised ordinary priority (``nice``, default -5). On two
+    cores shared with a browser and a busy process, MediaPipe then costs what it costs alone
+    instead of 2-20× that (docs/benchmark.md)."""
     with exit_on_config_error("hyperpalm-gesture"):
         settings = GestureSettings()
     try:
@@ -177,7 +177,6 @@ def main() -> None:
             lambda bus: GestureService(bus, settings),
             realtime_priority=settings.realtime_priority,
             nice=settings.nice,
-            realtime_all_threads=True,
         )
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -45,12 +45,12 @@ class GestureSettings(HyperpalmSettings):
         "ordinary work such as the operator's browser, while every real-time loop preempts it",
     )
     realtime_priority: int = Field(
-        default=0,
+        default=5,
         ge=0,
         le=7,
         description="SCHED_FIFO priority for all its threads (MediaPipe's graph included) where "
-        "permitted, below every other real-time loop (camera 8); 0 = ordinary, at `nice` "
-        "(4 made the gait's lateness p99 11-14 ms on 2 shared cores, docs/benchmark.md)",
+        "permitted, below every other real-time loop (camera 8): MediaPipe then runs at its cost "
+        "alone however busy the machine (a browser, other work); 0 = ordinary, at `nice`",
     )
     profile: str | None = Field(
         default=None,

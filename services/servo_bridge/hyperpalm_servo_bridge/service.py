@@ -32,7 +32,8 @@ from hyperpalm_servo_bridge.settings import ServoBridgeSettings
 
 log = logging.getLogger("hyperpalm.servo_bridge")
 REALTIME_PRIORITY = 12
-"""SCHED_FIFO priority asked for where permitted: its render thread stays ordinary."""
+"""SCHED_FIFO priority asked for where permitted, every thread; the sim's renderer is a child
+process and stays ordinary (nice 10)."""
 TIGHTER_IS_LOWER = ("max_speed_rps", "watchdog_hold_ms", "watchdog_sit_ms", "max_target_age_ms")
 """The safety limits that may change while running, and only downwards (0 turns the target age
 check off, so it counts as the loosest)."""
