@@ -8,7 +8,7 @@
 x-common: &common
   ipc: host            # Zenoh shared memory between local processes
   network_mode: host   # loopback peers and the robot link without NAT
-  cap_add: [SYS_NICE]  # SCHED_FIFO for the loops on the camera-to-joints path, nice -5 for gesture
+  cap_add: [SYS_NICE]  # SCHED_FIFO for every service on the camera-to-joints path, gesture too
   ulimits:
     rtprio: 99
   restart: unless-stopped
