@@ -192,6 +192,7 @@ def summarise(
         "frame_interval_ms": interval_ms,
         "stages": stages,
         "cpu_pct_of_one_core": cpu,
+        "cpu_budget": br.cpu_budget(cpu, fps),
         "frames": fr,
         "backlog": back,
         "queue_depth": br.queue_depths(rec),

@@ -45,6 +45,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
     return [
         *_floor(report),
         ("CPU (% of one core)", cpu),
+        *_budget(report),
         (
             "frames",
             f"{fr['camera']} sent, {fr['landmarks']} with landmarks, {fr['dropped']} dropped "
@@ -140,6 +141,19 @@ def _mode(report: dict[str, Any]) -> list[tuple[str, str]]:
             )
         )
     return rows
+
+
+def _budget(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """Each service's CPU against its budget (older reports have none)."""
+    budget = report.get("cpu_budget")
+    if not budget or not budget["services"]:
+        return []
+    each = ", ".join(
+        f"{name} {_f(r['pct'], 0)} / {_f(r['budget_pct'], 0)} %"
+        for name, r in budget["services"].items()
+    )
+    over = ", ".join(budget["over"]) or "none"
+    return [("CPU budget (used / budget)", f"{each}; over budget: {over}")]
 
 
 def _floor(report: dict[str, Any]) -> list[tuple[str, str]]:

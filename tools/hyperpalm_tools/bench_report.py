@@ -24,6 +24,18 @@ GOAL_OVERHEAD_FLOORS = 2.0
 """All but MediaPipe at p99, in transport floors (p99)."""
 GOAL_LOST_PCT = 1.0
 GOAL_GAIT_JITTER_P99_MS = 1.0
+CPU_BUDGET_PCT: dict[str, float] = {
+    "camera": 25.0,
+    "gesture": 65.0,
+    "pose": 25.0,
+    "modes": 15.0,
+    "gait": 20.0,
+    "servo_bridge": 25.0,
+    "console": 15.0,
+}
+"""Each service's CPU budget, % of one core at 30 fps on the demo source (the README's table):
+a run over it names the service. The camera's includes the demo renderer, the bridge's the
+MuJoCo sim; on the robot, the gait and the bridge's Python fit in 10 % of an x86 core."""
 JITTER_WINDOW_S = 20.0
 """LoopStats keeps 2000 ticks: at 100 Hz a Health sample covers the last 20 s."""
 
@@ -164,6 +176,18 @@ def cpu_percent(samples: list[HealthSample]) -> float:
     a, b = samples[0], samples[-1]
     wall = (b.recv_ns - a.recv_ns) / 1e9
     return 100.0 * (b.cpu_s - a.cpu_s) / wall if wall > 0 else float("nan")
+
+
+def cpu_budget(cpu: dict[str, float], fps: float) -> dict[str, Any]:
+    """Each budgeted service's CPU against its budget (scaled to ``fps`` from 30 for all but the
+    100 Hz loops), and the services over it."""
+    rows: dict[str, dict[str, float]] = {}
+    for name, budget in CPU_BUDGET_PCT.items():
+        if name not in cpu or math.isnan(cpu[name]):
+            continue
+        scaled = budget if name in ("gait", "servo_bridge") else budget * fps / 30.0
+        rows[name] = {"pct": cpu[name], "budget_pct": scaled}
+    return {"services": rows, "over": [n for n, r in rows.items() if r["pct"] > r["budget_pct"]]}
 
 
 def _count_delta(samples: list[HealthSample], pattern: str) -> int | None:

@@ -97,6 +97,19 @@ def test_report_counts_drops_cpu_and_judges_goals() -> None:
     assert [g["pass"] for g in unmeasured["goals"]] == [False, False, False, True]
 
 
+def test_report_names_the_services_over_their_cpu_budget() -> None:
+    rec = scripted()
+    start, stop = 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9
+    report = summarise(rec, start, stop, 30.0, {"console": 40.0}, floor=dist([4.0] * 100))
+    budget = report["cpu_budget"]
+    assert budget["services"]["gesture"]["pct"] == pytest.approx(50.0)
+    assert budget["over"] == ["console"]  # gesture 50 and gait 10 are within theirs
+    assert "over budget: console" in render_text(report | _machine())
+    slow = summarise(rec, start, stop, 15.0, {}, floor=dist([4.0] * 100))
+    assert slow["cpu_budget"]["services"]["gesture"]["budget_pct"] < 50.0  # halved with the fps
+    assert "gesture" in slow["cpu_budget"]["over"]
+
+
 def test_captures_skipped_at_the_source_count_as_lost() -> None:
     rec = scripted()
     t0 = 1_000_000 * MS
