@@ -127,7 +127,8 @@ def test_foxglove_live_view_advertises_the_channels_and_sends_images() -> None:
                         msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
                         if msg.get("op") == "advertise":
                             topics.update({c["id"]: c["topic"] for c in msg["channels"]})
-                        if "/hand_camera/image" in topics.values():
+                        # each channel may come in an advertise of its own, in any order
+                        if {"/hand_camera/image", "/robot_description"} <= set(topics.values()):
                             break
                     cid = next(i for i, t in topics.items() if t == "/hand_camera/image")
                     sub = {"op": "subscribe", "subscriptions": [{"id": 1, "channelId": cid}]}
