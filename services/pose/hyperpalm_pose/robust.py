@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, replace
 from itertools import combinations
 from typing import Any
@@ -100,7 +101,21 @@ class RobustOptions:
     """The offset starts at none, counted as this many frames: a few trusted frames (on a
     hand that hides most of its palm) cannot turn all the others."""
     shape_weight: float = 0.5
-    """A trusted frame's rotation is this much the shape fit's (with the offset)."""
+    """A trusted frame's rotation is at least this much the shape fit's (with the offset):
+    this much when the plane agrees with the fit, all the fit's when it disagrees by more
+    than ``shape_agree_deg`` (Tukey weights on the disagreement, below)."""
+    shape_agree_deg: float = 16.0
+    """The Tukey width of the plane's disagreement with the shape fit: the plane's share of
+    the rotation and of the learned offset is (1 - (d / width)²)², so a plane that disagrees
+    by much more than the track's frames usually do (part of the palm hidden, a finger taken
+    for palm) neither turns the pose nor the offset. The width is at least this, and twice
+    the median disagreement of the track's last ``shape_agree_frames`` trusted frames, so a
+    track whose two sources differ throughout (MediaPipe's shape off, as on the demo photos)
+    still learns the offset between them. Weighting instead of refusing: the trust bound
+    stays ``max_shape_deg`` (dev split, 36 rotation runs: 2.64 → 2.23°; widths 8-16° and
+    1.5-3× the median all within 2.22-2.38°)."""
+    shape_agree_frames: int = 60
+    shape_agree_median: float = 2.0
 
 
 class RobustEstimator(PoseEstimator):
@@ -127,8 +142,9 @@ class RobustEstimator(PoseEstimator):
         self.gate.reset()
         self.shape.reset()
         self._bias_sum = np.eye(3)
-        self._bias_n = self.o.bias_prior_frames
+        self._bias_n = float(self.o.bias_prior_frames)
         self._bias_rot = np.eye(3)
+        self._disagree: deque[float] = deque(maxlen=self.o.shape_agree_frames)
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
@@ -205,9 +221,11 @@ class RobustEstimator(PoseEstimator):
             if local is not None:
                 self._learn(local, keep)
             if fit is not None:
-                self._learn_bias(fit.rotation, rotation)
-                if o.shape_weight > 0:
-                    rotation = blend(rotation, fit.rotation @ self._bias(), o.shape_weight)
+                agree = self._agreement(shape_deg)
+                self._learn_bias(fit.rotation, rotation, agree)
+                weight = 1.0 - (1.0 - o.shape_weight) * agree
+                if weight > 0:
+                    rotation = blend(rotation, fit.rotation @ self._bias(), weight)
             if o.one_euro:
                 filtered, rotation = self.filter(position, rotation, t_s)
                 position = filtered if o.filter_position else position
@@ -301,9 +319,22 @@ class RobustEstimator(PoseEstimator):
         frames continue the trusted ones instead of jumping by the two methods' difference."""
         return self._bias_rot
 
-    def _learn_bias(self, shape_rotation: F64, rotation: F64) -> None:
-        self._bias_n = min(self._bias_n + 1, self.o.bias_frames)
-        self._bias_sum += (shape_rotation.T @ rotation - self._bias_sum) / self._bias_n
+    def _agreement(self, shape_deg: float) -> float:
+        """How much a trusted plane counts beside the shape fit (1: fully, 0: not at all), from
+        its disagreement with the fit and the track's recent disagreements."""
+        o = self.o
+        width = o.shape_agree_deg
+        if self._disagree:
+            width = max(width, o.shape_agree_median * float(np.median(self._disagree)))
+        self._disagree.append(shape_deg)
+        return max(1.0 - (shape_deg / width) ** 2, 0.0) ** 2
+
+    def _learn_bias(self, shape_rotation: F64, rotation: F64, weight: float = 1.0) -> None:
+        if weight <= 0:
+            return
+        self._bias_n = min(self._bias_n + weight, self.o.bias_frames)
+        step = weight / self._bias_n
+        self._bias_sum += step * (shape_rotation.T @ rotation - self._bias_sum)
         self._bias_rot = _nearest_rotation(self._bias_sum)
 
     def without_depth(

@@ -84,3 +84,53 @@ def test_a_jump_never_drives_with_world_landmarks(tilted_hand: PosedHand) -> Non
     far = PosedHand(axis_rotation(2, np.radians(40)) @ tilted_hand.rot, tilted_hand.pos + 0.2)
     res = est.estimate(far.uv, far.depth, K, world_m=far.world, stamp_s=5 / 30)
     assert res is not None and res.quality < DRIVE_QUALITY
+
+
+def palm_tilted(hand: PosedHand, deg: float) -> np.ndarray:
+    """The hand's depth with the inside of its palm turned by ``deg`` about the image's
+    vertical (as a finger across the palm or a curved palm turns the fitted plane), the
+    landmarks' own depth at the knuckles kept."""
+    depth = hand.depth.copy()
+    poly = hand.uv[list(PALM_OUTLINE)]
+    inner = poly.mean(axis=0) + 0.85 * (poly - poly.mean(axis=0))
+    mask = np.zeros(depth.shape, np.uint8)
+    cv2.fillConvexPoly(mask, np.rint(inner).astype(np.int32), 1)
+    vv, uu = np.nonzero(mask)
+    z = depth[vv, uu]
+    ramp = np.tan(np.radians(deg)) * (uu - poly[:, 0].mean()) * z / K.fx
+    depth[vv, uu] = np.where(z > 0, z + ramp, 0.0)
+    return depth
+
+
+def test_a_plane_off_the_shape_fit_neither_turns_the_pose_nor_stops_it(
+    tilted_hand: PosedHand,
+) -> None:
+    # A plane 16° off for half a second, after a second in which plane and fit agreed: within
+    # the trust bound, so the frames still drive, but the pose follows the fit, not the plane
+    # (half and half it was 8° off).
+    est = create_estimator("robust")
+    _, axes = truth(tilted_hand)
+    tilted = palm_tilted(tilted_hand, 16.0)
+    for i in range(45):
+        depth = tilted_hand.depth if i < 30 else tilted
+        res = est.estimate(tilted_hand.uv, depth, K, world_m=tilted_hand.world, stamp_s=i / 30)
+        assert res is not None and res.quality >= DRIVE_QUALITY
+        if i >= 30:
+            assert res.details["shape_deg"] > 12.0  # the plane is off
+            assert geodesic_deg(res.rotation, axes) < 3.0
+
+
+def test_sources_that_differ_throughout_still_learn_their_offset(
+    tilted_hand: PosedHand,
+) -> None:
+    # Plane and fit 19° apart from the first frame on (as MediaPipe's shape and the depth of
+    # the demo's photos): the track's own disagreement widens the bound, so the offset
+    # between them is learned and the two come together.
+    est = create_estimator("robust")
+    tilted = palm_tilted(tilted_hand, 20.0)
+    seen = []
+    for i in range(120):
+        res = est.estimate(tilted_hand.uv, tilted, K, world_m=tilted_hand.world, stamp_s=i / 30)
+        assert res is not None and res.quality >= DRIVE_QUALITY
+        seen.append(res.details["shape_deg"])
+    assert seen[0] > 17.0 and seen[-1] < 0.6 * seen[0]
