@@ -113,7 +113,7 @@ class RobustOptions:
     track whose two sources differ throughout (MediaPipe's shape off, as on the demo photos)
     still learns the offset between them. Weighting instead of refusing: the trust bound
     stays ``max_shape_deg`` (dev split, 36 rotation runs: 2.64 → 2.23°; widths 8-16° and
-    1.5-3× the median all within 2.22-2.38°)."""
+    2-4× the median (replayed offline) all within 2.22-2.38°)."""
     shape_agree_frames: int = 60
     shape_agree_median: float = 2.0
 
