@@ -31,10 +31,6 @@ def set_callback_priority(priority: int) -> None:
     _callback_priority = priority
 
 
-def callback_priority() -> int:
-    return _callback_priority
-
-
 def adopt_callback_priority() -> None:
     """Give the calling thread the process's callback priority, once per thread and change
     (a thread-local read on every later call)."""
@@ -42,11 +38,18 @@ def adopt_callback_priority() -> None:
     if getattr(_adopted, "priority", 0) == wanted:
         return
     _adopted.priority = wanted
-    policy = os.SCHED_FIFO if wanted > 0 else os.SCHED_OTHER
+    set_realtime(wanted)
+
+
+def set_realtime(priority: int) -> bool:
+    """SCHED_FIFO at ``priority`` for the calling thread (0: back to ordinary); False if refused."""
     try:
-        os.sched_setscheduler(0, policy, os.sched_param(wanted))
-    except (AttributeError, OSError) as exc:
-        log.debug("callback thread: SCHED_FIFO %d refused (%s)", wanted, exc)
+        policy = os.SCHED_FIFO if priority > 0 else os.SCHED_OTHER
+        os.sched_setscheduler(0, policy, os.sched_param(priority))
+    except (AttributeError, OSError) as exc:  # not Linux, or no CAP_SYS_NICE / rtprio limit
+        log.info("SCHED_FIFO %d refused (%s); running at ordinary priority", priority, exc)
+        return False
+    return True
 
 
 def thread_ids() -> list[int]:

@@ -14,7 +14,7 @@ import logging
 import signal
 import threading
 
-from hyperpalm_runtime.service import set_realtime
+from hyperpalm_runtime.priority import set_realtime
 
 log = logging.getLogger("hyperpalm.router")
 DEFAULT_LISTEN = ["tcp/127.0.0.1:7447"]

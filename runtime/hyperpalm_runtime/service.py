@@ -26,6 +26,7 @@ from hyperpalm_runtime.params import ParamServer
 from hyperpalm_runtime.priority import (
     renice_process,
     set_callback_priority,
+    set_realtime,
     set_realtime_process,
 )
 from hyperpalm_runtime.rate import LoopStats
@@ -199,17 +200,6 @@ class ServiceRunner:
                 self._tick()
         finally:
             svc.close()
-
-
-def set_realtime(priority: int) -> bool:
-    """SCHED_FIFO at ``priority`` for the calling thread (0: back to ordinary); False if refused."""
-    try:
-        policy = os.SCHED_FIFO if priority > 0 else os.SCHED_OTHER
-        os.sched_setscheduler(0, policy, os.sched_param(priority))
-    except (AttributeError, OSError) as exc:  # not Linux, or no CAP_SYS_NICE / rtprio limit
-        log.info("SCHED_FIFO %d refused (%s); running at ordinary priority", priority, exc)
-        return False
-    return True
 
 
 def _program() -> str:
