@@ -85,42 +85,44 @@ TIP_PAIRS: tuple[tuple[int, int], ...] = (
 )  # fmt: skip
 
 
+_CHAINS = np.array(FINGERS)
+"""(5, 5) landmark indices of each finger's chain, wrist first."""
+_TIPS_A = np.array([i for i, _ in TIP_PAIRS])
+_TIPS_B = np.array([j for _, j in TIP_PAIRS])
+
+
+def _norm(v: Array) -> Array:
+    """Euclidean length over the last axis (``np.linalg.norm`` without its per-call checks)."""
+    return np.asarray(np.sqrt(np.einsum("...i,...i->...", v, v)), dtype=np.float64)
+
+
 def joint_bends(q: Array) -> Array:
-    """(..., 21, 2) canonical points -> (..., 30): cos and sin of the 15 turns between bones.
+    """(..., 21, 2) canonical points -> (..., 30): cos and sin of the 15 turns between bones,
+    finger by finger (its three cosines, then its three sines).
 
     A finger's bends are what a gesture is; the bend of a straight finger stays 0 however
     far it tilts out of the image plane, unlike its projected length."""
-    out = []
-    for chain in FINGERS:
-        v = q[..., list(chain[1:]), :] - q[..., list(chain[:-1]), :]  # 4 bones
-        a, b = v[..., :-1, :], v[..., 1:, :]
-        na = np.linalg.norm(a, axis=-1)
-        nb = np.linalg.norm(b, axis=-1)
-        den = np.maximum(na * nb, 1e-12)
-        cos = (a * b).sum(-1) / den
-        sin = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / den
-        out += [cos, sin]
-    return np.concatenate(out, axis=-1)
+    v = q[..., _CHAINS[:, 1:], :] - q[..., _CHAINS[:, :-1], :]  # (..., 5 fingers, 4 bones, 2)
+    a, b = v[..., :-1, :], v[..., 1:, :]
+    den = np.maximum(_norm(a) * _norm(b), 1e-12)
+    cos = np.einsum("...i,...i->...", a, b) / den
+    sin = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / den
+    return np.stack([cos, sin], axis=-2).reshape(*q.shape[:-2], 30)
 
 
 def finger_extension(q: Array) -> Array:
     """(..., 21, 2) -> (..., 10): per finger, MCP-to-tip over the finger's bone-path length
     (1 = straight, whatever the tilt), and tip-to-wrist over the longest wrist distance."""
-    straight, reach = [], []
-    for chain in FINGERS:
-        pts = q[..., list(chain[1:]), :]
-        path = np.linalg.norm(np.diff(pts, axis=-2), axis=-1).sum(-1)
-        chord = np.linalg.norm(pts[..., -1, :] - pts[..., 0, :], axis=-1)
-        straight.append(chord / np.maximum(path, 1e-9))
-        reach.append(np.linalg.norm(q[..., chain[-1], :], axis=-1))
-    return np.stack(straight + reach, axis=-1)
+    pts = q[..., _CHAINS[:, 1:], :]  # (..., 5, 4, 2)
+    path = _norm(pts[..., 1:, :] - pts[..., :-1, :]).sum(-1)
+    chord = _norm(pts[..., -1, :] - pts[..., 0, :])
+    reach = _norm(q[..., _CHAINS[:, -1], :])
+    return np.concatenate([chord / np.maximum(path, 1e-9), reach], axis=-1)
 
 
 def tip_gaps(q: Array) -> Array:
     """(..., 21, 2) -> (..., 7): fingertip distances (thumb to each, neighbours)."""
-    return np.stack(
-        [np.linalg.norm(q[..., i, :] - q[..., j, :], axis=-1) for i, j in TIP_PAIRS], axis=-1
-    )
+    return _norm(q[..., _TIPS_A, :] - q[..., _TIPS_B, :])
 
 
 def features_v2(points: npt.ArrayLike) -> npt.NDArray[np.float32]:
