@@ -196,6 +196,7 @@ def summarise(
         "frames": fr,
         "backlog": back,
         "queue_depth": br.queue_depths(rec),
+        "slowest_frames": br.slowest_frames(lat),
         "loop_jitter": jitter,
         "mediapipe_share": share,
         "goals": goals,

@@ -63,6 +63,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
             f"{_f(back['second_half_p50_ms'])} ms: {'GROWING' if back['growing'] else 'steady'}",
         ),
         *_queues(report),
+        *_slowest(report),
         (
             "MediaPipe",
             f"mean {_f(share['mediapipe_mean_ms'])} ms = {_f(share['of_frame_interval_pct'], 0)} % "
@@ -141,6 +142,29 @@ def _mode(report: dict[str, Any]) -> list[tuple[str, str]]:
             )
         )
     return rows
+
+
+def _slowest(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """Where "all but MediaPipe" went in the slowest frames, beside the median ones."""
+    sf = report.get("slowest_frames")
+    if not sf:
+        return []
+
+    def line(s: dict[str, Any]) -> str:
+        parts = ", ".join(f"{name} {_f(ms)}" for name, ms in s["parts_ms"].items())
+        return (
+            f"{_f(s['total_ms'])} ms = {parts} (pose the later input in "
+            f"{_f(s['pose_later_pct'], 0)} %, its estimator {_f(s['estimator_ms'])} ms)"
+        )
+
+    slow, mid = sf["slowest"], sf["median"]
+    return [
+        (
+            "where the slowest frames went",
+            f"all but MediaPipe in its slowest {slow['n']} frames (≥ {_f(slow['from_ms'])} ms): "
+            f"{line(slow)}; in the {mid['n']} median frames: {line(mid)}",
+        )
+    ]
 
 
 def _budget(report: dict[str, Any]) -> list[tuple[str, str]]:

@@ -132,6 +132,55 @@ _TOPICS = tuple(
 MIN_FIT_POINTS = 10
 
 
+PARTS: tuple[str, ...] = ("camera → gesture", "later of gesture/pose", "modes", "gait tick")
+"""The parts that add up to "all but MediaPipe" for one frame: capture to landmarks (minus the
+landmarker), landmarks to the later of gesture and pose, that to the body command, that to the
+joint targets."""
+SLOWEST_SHARE = 0.01
+MIN_SLOWEST = 5
+
+
+def slowest_frames(lat: dict[str, list[tuple[int, float]]]) -> dict[str, Any]:
+    """Where "all but MediaPipe" went in its slowest 1 % of frames (at least 5), against its
+    median frame: the mean of each part, how often pose was the later input, and the pose
+    estimator's own time. Empty for a run with too few frames."""
+    by = {name: dict(lat[name]) for name in ("classification", "pose", "  estimator")}
+    parts = {name: dict(lat[name]) for name in ("camera → gesture", "modes", "gait tick")}
+    rows: list[tuple[float, dict[str, float], bool, float]] = []
+    for o, total in lat["all but MediaPipe"]:
+        inputs = [by[n][o] for n in ("classification", "pose") if o in by[n]]
+        if not inputs or any(o not in parts[n] for n in parts):
+            continue
+        each = {
+            "camera → gesture": parts["camera → gesture"][o],
+            "later of gesture/pose": max(inputs),
+            "modes": parts["modes"][o],
+            "gait tick": parts["gait tick"][o],
+        }
+        pose_later = o in by["pose"] and by["pose"][o] >= max(inputs)
+        rows.append((total, each, pose_later, by["  estimator"].get(o, float("nan"))))
+    if len(rows) < 2 * MIN_SLOWEST:
+        return {}
+    rows.sort(key=lambda r: r[0])
+    k = max(MIN_SLOWEST, round(SLOWEST_SHARE * len(rows)))
+
+    def summary(chosen: list[tuple[float, dict[str, float], bool, float]]) -> dict[str, Any]:
+        return {
+            "n": len(chosen),
+            "total_ms": float(np.mean([r[0] for r in chosen])),
+            "parts_ms": {p: float(np.mean([r[1][p] for r in chosen])) for p in PARTS},
+            "pose_later_pct": 100.0 * sum(r[2] for r in chosen) / len(chosen),
+            "estimator_ms": float(np.nanmean([r[3] for r in chosen])),
+        }
+
+    mid = len(rows) // 2
+    half = max(1, k // 2)
+    return {
+        "slowest": {**summary(rows[-k:]), "from_ms": rows[-k][0]},
+        "median": summary(rows[max(0, mid - half) : mid + half]),
+    }
+
+
 def slope_ms_per_min(points: list[tuple[int, float]]) -> float:
     """Least-squares slope of latency against capture time, in ms per minute."""
     if len(points) < MIN_FIT_POINTS:

@@ -3,6 +3,7 @@ relies on, and (integration, slow) a short real run that must report every stage
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -16,7 +17,14 @@ from hyperpalm_tools.bench import preemption_from, steal_percent, summarise, tre
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_tools.bench_floor import floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
-from hyperpalm_tools.bench_report import STAGES, backlog, dist, frame_latencies, queue_depths
+from hyperpalm_tools.bench_report import (
+    STAGES,
+    backlog,
+    dist,
+    frame_latencies,
+    queue_depths,
+    slowest_frames,
+)
 
 MS = 1_000_000
 
@@ -311,3 +319,28 @@ def test_steal_is_the_share_of_cpu_time_the_hypervisor_kept() -> None:
     after = [150, 0, 60, 900, 0, 0, 0, 80]  # 30 of 190 jiffies stolen
     assert steal_percent(before, after) == 100.0 * 30 / 190
     assert math.isnan(steal_percent([], after))
+
+
+def test_slowest_frames_name_the_part_that_made_them_slow() -> None:
+    rec = scripted(frames=200)
+    slow_origins = set()
+    for i, pose in enumerate(rec.seen[keys.HAND_POSE.name]):
+        if i % 40 == 7:  # a pose 12 ms late, and everything after it with it
+            slow_origins.add(pose.origin_ns)
+    for name in (keys.HAND_POSE.name, keys.BODY_COMMAND.name, keys.JOINT_TARGETS.name):
+        rec.seen[name] = [
+            dataclasses.replace(s, stamp_ns=s.stamp_ns + 12 * MS)
+            if s.origin_ns in slow_origins
+            else s
+            for s in rec.seen[name]
+        ]
+    out = slowest_frames(frame_latencies(rec))
+    slow, mid = out["slowest"], out["median"]
+    assert slow["n"] == 5 and slow["from_ms"] == pytest.approx(21.0)
+    assert slow["parts_ms"] == pytest.approx(
+        {"camera → gesture": 5.0, "later of gesture/pose": 14.0, "modes": 1.0, "gait tick": 1.0}
+    )
+    assert sum(slow["parts_ms"].values()) == pytest.approx(slow["total_ms"])
+    assert slow["pose_later_pct"] == 100.0
+    assert mid["total_ms"] == pytest.approx(9.0)
+    assert slowest_frames(frame_latencies(scripted(frames=5))) == {}
