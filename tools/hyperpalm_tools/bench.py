@@ -273,13 +273,15 @@ def run_bench(
     console: bool = False,
     one_core: bool = False,
     alone_frames: int = 150,
+    frames_csv: Path | None = None,
 ) -> dict[str, Any]:
     """Start router + pipeline, record for ``duration_s`` after warm-up, stop, summarise; then
     measure the transport floor (``bench_floor``) for ``floor_s`` seconds on the same router.
     ``console``: the console too, open in headless Chromium for the whole run. ``one_core``:
     the operator side pinned to one CPU (``pinning``). ``alone_frames``: that many camera
     frames are saved before the pipeline starts, and the landmarker alone is timed on them
-    before and after it (``hyperpalm_gesture.cost``; 0 skips it)."""
+    before and after it (``hyperpalm_gesture.cost``; 0 skips it). ``frames_csv``: every frame's
+    stage latencies are written there too (``bench_report.write_frames_csv``)."""
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
     port = free_port()
@@ -392,6 +394,8 @@ def run_bench(
     extra = {k: 100.0 * (cpu1[k] - cpu0[k]) / wall for k in cpu0}
     floor_d = br.dist(floor)
     report = summarise(rec, start_ns, stop_ns, fps, extra, names, one_core, floor_d)
+    if frames_csv is not None:
+        br.write_frames_csv(br.frame_latencies(rec), frames_csv)
     report["floor"] = {**floor_d, "duration_s": floor_s, "hops": bench_floor.HOPS}
     report["machine"] = {
         **machine(),
@@ -498,6 +502,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         console=args.console,
         one_core=args.one_core,
         alone_frames=args.alone_frames,
+        frames_csv=Path(args.frames) if args.frames else None,
     )
     print(render_text(report))
     if args.json:
@@ -539,4 +544,10 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("--json", default=None, metavar="FILE", help="write the report as JSON")
     p.add_argument("--markdown", default=None, metavar="FILE", help="write the tables as Markdown")
+    p.add_argument(
+        "--frames",
+        default=None,
+        metavar="FILE",
+        help="write every frame's stage latencies as CSV (one row per capture, by capture time)",
+    )
     p.set_defaults(func=cmd_bench)

@@ -7,8 +7,10 @@ input's stamp for the same frame. Pure functions: no bus, no clock.
 
 from __future__ import annotations
 
+import csv
 import math
 import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -179,6 +181,18 @@ def slowest_frames(lat: dict[str, list[tuple[int, float]]]) -> dict[str, Any]:
         "slowest": {**summary(rows[-k:]), "from_ms": rows[-k][0]},
         "median": summary(rows[max(0, mid - half) : mid + half]),
     }
+
+
+def write_frames_csv(lat: dict[str, list[tuple[int, float]]], path: Path) -> None:
+    """One row per capture (by capture stamp): its stamp and each stage's latency in ms,
+    empty where the frame never reached the stage."""
+    by = {name: dict(lat[name]) for name, _ in STAGES}
+    origins = sorted({o for values in by.values() for o in values})
+    with path.open("w", newline="") as f:
+        out = csv.writer(f)
+        out.writerow(["capture_stamp_ns", *(name.strip() for name, _ in STAGES)])
+        for o in origins:
+            out.writerow([o, *(f"{by[n][o]:.3f}" if o in by[n] else "" for n, _ in STAGES)])
 
 
 def slope_ms_per_min(points: list[tuple[int, float]]) -> float:

@@ -3,10 +3,12 @@ relies on, and (integration, slow) a short real run that must report every stage
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -24,6 +26,7 @@ from hyperpalm_tools.bench_report import (
     frame_latencies,
     queue_depths,
     slowest_frames,
+    write_frames_csv,
 )
 
 MS = 1_000_000
@@ -344,3 +347,13 @@ def test_slowest_frames_name_the_part_that_made_them_slow() -> None:
     assert slow["pose_later_pct"] == 100.0
     assert mid["total_ms"] == pytest.approx(9.0)
     assert slowest_frames(frame_latencies(scripted(frames=5))) == {}
+
+
+def test_frames_csv_has_one_row_per_capture_with_every_stage(tmp_path: Path) -> None:
+    path = tmp_path / "frames.csv"
+    write_frames_csv(frame_latencies(scripted(frames=20)), path)
+    rows = list(csv.DictReader(path.open()))
+    assert len(rows) == 20  # the two dropped frames still reached the bench's colour stage
+    assert float(rows[0]["all but MediaPipe"]) == pytest.approx(9.0)
+    assert rows[9]["landmarks (MediaPipe)"] == "" and rows[9]["camera → bus"] != ""
+    assert int(rows[1]["capture_stamp_ns"]) - int(rows[0]["capture_stamp_ns"]) == 33 * MS
