@@ -18,45 +18,64 @@ import time
 
 from hyperpalm_modes.service import ModesService
 from hyperpalm_modes.settings import ModesSettings
-from hyperpalm_modes.testing import L, gesture_msg, pose_msg
-from hyperpalm_runtime.bus import MemoryBus
+from hyperpalm_modes.testing import TICK_NS, L, Rig, gesture_msg, pose_msg
 from hyperpalm_runtime.service import ServiceRunner
 from hyperpalm_runtime.testing import loopback_router, peer_settings, wait_for
-from hyperpalm_schemas import BodyCommand, GestureLabel, Header, encode, keys
+from hyperpalm_schemas import (
+    BodyCommand,
+    GestureLabel,
+    Header,
+    ModePhase,
+    SafetyLayer,
+    SafetyState,
+    encode,
+    keys,
+)
+
+
+def tick_us(n: int, **settings: float) -> float:
+    """Mean µs per 20 ms tick while driving, a fresh encoded gesture+pose each tick."""
+    rig = Rig.make(**settings)
+    rig.engage()  # armed with One, engaged with Open, as an operator would
+    frames = []
+    for i in range(n):
+        t = rig.now + i * TICK_NS
+        pos = (0.05 * (i % 7) / 7, -0.03, 0.45)
+        seq = rig.seq + i + 1
+        frames.append((encode(gesture_msg(seq, L.OPEN, t, t - 10_000_000)),
+                       encode(pose_msg(seq, t, t - 10_000_000, pos))))  # fmt: skip
+    gkey, pkey = keys.GESTURE.key("hp1"), keys.HAND_POSE.key("hp1")
+    start = time.perf_counter()
+    for g_raw, p_raw in frames:  # inputs arrive encoded, as from the network
+        rig.bus.sent.clear()  # what the last tick sent stays for the check below
+        rig.bus.put_raw(gkey, g_raw)
+        rig.bus.put_raw(pkey, p_raw)
+        rig.tick()
+    took_us = (time.perf_counter() - start) / n * 1e6
+    assert rig.phase is ModePhase.ACTIVE, rig.phase
+    last = rig.bus.messages(keys.BODY_COMMAND)
+    assert last and not last[-1].stop, "the last tick should still be driving"
+    return took_us
 
 
 def bench_tick(n: int) -> None:
-    bus = MemoryBus()
-    svc = ModesService(bus, ModesSettings(confirm_frames=1))
-    t0 = 1_700_000_000_000_000_000
-    for i, label in enumerate([L.ONE, L.OPEN]):
-        bus.publish(keys.GESTURE, gesture_msg(i, label, t0, t0))
-        bus.publish(keys.HAND_POSE, pose_msg(i, t0, t0))
-        svc.tick(t0)
-    frames = []
-    for i in range(n):
-        t = t0 + (i + 1) * 20_000_000
-        pos = (0.05 * (i % 7) / 7, -0.03, 0.45)
-        g, p = gesture_msg(i + 2, L.OPEN, t, t), pose_msg(i + 2, t, t, pos)
-        frames.append((t, encode(g), encode(p)))
-    gkey, pkey = keys.GESTURE.key("hp1"), keys.HAND_POSE.key("hp1")
-    start = time.perf_counter()
-    for t, g_raw, p_raw in frames:  # inputs arrive encoded, as from the network
-        bus.put_raw(gkey, g_raw)
-        bus.put_raw(pkey, p_raw)
-        svc.tick(t)
-        bus.sent.clear()
-    tick_us = (time.perf_counter() - start) / n * 1e6
-    assert svc.state.phase == "active"
+    with_path = tick_us(n)
+    without = tick_us(n, lookahead_s=0.0)
+    rig = Rig.make()
+    t0 = rig.now
     cmd = BodyCommand(header=Header(source="b", seq=1, stamp_ns=t0), ttl_ms=200, vx_mps=0.1)
     start = time.perf_counter()
     for _ in range(n):
-        bus.put_raw(keys.BODY_COMMAND.key("hp1"), encode(cmd))
-        bus.sent.clear()
+        rig.bus.put_raw(keys.BODY_COMMAND.key("hp1"), encode(cmd))
+        rig.bus.sent.clear()
     base_us = (time.perf_counter() - start) / n * 1e6
-    print(f"tick while active (decode gesture+pose, map, encode command): {tick_us:.1f} µs")
+    print(f"tick while active (decode gesture+pose, map, encode command): {without:.1f} µs")
+    print(
+        f"  with the lookahead path inline (the service runs it on its own thread every "
+        f"preview_period_s): {with_path:.1f} µs"
+    )
     print(f"baseline, encode + publish one BodyCommand: {base_us:.1f} µs")
-    print(f"ratio: {tick_us / base_us:.1f}x")
+    print(f"ratio: {without / base_us:.1f}x")
 
 
 def bench_close_latency(cycles: int) -> None:
@@ -91,6 +110,15 @@ def bench_close_latency(cycles: int) -> None:
             nonlocal seq
             seq += 1
             now = time.time_ns()
+            # The servo bridge's report: modes engages only on a robot that says it is ready.
+            player.publish(
+                keys.SAFETY_STATE,
+                SafetyState(
+                    header=Header(source="servo_bridge", seq=seq, stamp_ns=now),
+                    estopped=False, torque_enabled=True, layer=SafetyLayer.NONE,
+                    lease_holder="gait",
+                ),
+            )  # fmt: skip
             player.publish(keys.GESTURE, gesture_msg(seq, label, now, now))
             player.publish(keys.HAND_POSE, pose_msg(seq, now, now))
             return now
