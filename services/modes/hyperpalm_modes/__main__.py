@@ -1,3 +1,4 @@
 from hyperpalm_modes.service import main
 
-main()
+if __name__ == "__main__":
+    main()

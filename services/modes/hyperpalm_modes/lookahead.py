@@ -3,16 +3,22 @@ own code (``hyperpalm_robot.prediction``), from a shadow of the gait kept in ste
 commands modes sends.
 
 A prediction costs some 20-30 gait steps (5-35 ms on a loaded 2-core machine), so the tick only
-takes a ``PathJob`` (a copy of the shadow, under 1 ms) and a worker thread
-runs it: the tick, which carries every Close, never waits for a prediction.
+takes a ``PathJob`` (a copy of the shadow, under 1 ms) and a worker runs it, in a child process
+in the service: the tick, which carries every Close, never waits for a prediction, nor for the
+GIL while one runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import multiprocessing
+import signal
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Any
 
 import numpy as np
@@ -91,16 +97,38 @@ class Lookahead:
 
 
 class PathWorker:
-    """Runs the newest job on a thread and hands the path to ``done``; older jobs are dropped."""
+    """Runs the newest job and hands the path to ``done``; older jobs are dropped.
 
-    def __init__(self, done: Callable[[PathJob, BodyPath], None]) -> None:
+    ``in_child`` (the service's default): the prediction runs in a child process, and a thread
+    here only sends the job and waits for its path, without the GIL. On a thread of this
+    process its 5-35 ms of Python would hold the GIL whenever modes' loop wakes for a frame,
+    delaying the frame's command by up to the switch interval at every turn (2-3 ms at the
+    tail, every preview period, on a loaded 2-core machine). The child starts while the service
+    is built, so it stays ordinary priority in a real-time service (``run_service``)."""
+
+    def __init__(self, done: Callable[[PathJob, BodyPath], None], in_child: bool = False) -> None:
         self._done = done
         self._job: PathJob | None = None
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self._stop = threading.Event()
+        self._conn: Connection | None = None
+        self._proc: BaseProcess | None = None
+        if in_child:
+            ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads
+            self._conn, theirs = ctx.Pipe()
+            self._proc = ctx.Process(
+                target=_serve, args=(theirs,), name="hyperpalm-modes-preview", daemon=True
+            )
+            self._proc.start()
+            theirs.close()
         self._thread = threading.Thread(target=self._loop, name="preview", daemon=True)
         self._thread.start()
+
+    @property
+    def child_pid(self) -> int | None:
+        """The child process running the predictions (None: they run on a thread here)."""
+        return self._proc.pid if self._proc is not None else None
 
     def submit(self, job: PathJob) -> None:
         with self._lock:
@@ -110,6 +138,24 @@ class PathWorker:
     def close(self) -> None:
         self._stop.set()
         self._wake.set()
+        if self._proc is not None and self._conn is not None:
+            self._thread.join(timeout=2.0)
+            with contextlib.suppress(OSError, ValueError):
+                self._conn.send(None)  # the child's cue to return
+            self._proc.join(timeout=2.0)
+            if self._proc.is_alive():
+                self._proc.terminate()
+                self._proc.join(timeout=1.0)
+            self._conn.close()
+
+    def _run(self, job: PathJob) -> BodyPath:
+        if self._conn is None:
+            return job.run()
+        self._conn.send(job)
+        path = self._conn.recv()
+        if not isinstance(path, BodyPath):
+            raise RuntimeError(f"the preview process failed: {path}")
+        return path
 
     def _loop(self) -> None:
         while not self._stop.is_set():
@@ -120,6 +166,25 @@ class PathWorker:
             if job is None or self._stop.is_set():
                 continue
             try:
-                self._done(job, job.run())
+                self._done(job, self._run(job))
+            except (EOFError, BrokenPipeError) as exc:
+                log.warning("preview process gone (%s): previews stop", exc)
+                return
             except Exception as exc:  # the bus closing at shutdown: the next job tries again
                 log.debug("preview failed: %s", exc)
+
+
+def _serve(conn: Connection) -> None:
+    """The child's loop: a job in, its path (or why it failed) out, until None or EOF."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the service stops it, not a Ctrl-C
+    while True:
+        try:
+            job = conn.recv()
+        except (EOFError, OSError):
+            return
+        if job is None:
+            return
+        try:
+            conn.send(job.run())
+        except Exception as exc:
+            conn.send(f"{type(exc).__name__}: {exc}")

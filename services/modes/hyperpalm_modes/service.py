@@ -77,11 +77,13 @@ class ModesService(Service):
         probe_clock: bool = True,
         preview_thread: bool = True,
         ask_gait: bool = True,
+        preview_in_child: bool = True,
     ) -> None:
         """``probe_clock``: measure the clock offset to the robot on a thread (off in unit
-        tests, which call ``probe_clock_once``). ``preview_thread``: predict the body path on
-        a thread (off in unit tests: the tick predicts, and publishes at once). ``ask_gait``:
-        ask the gait for its settings on a thread (off in unit tests, which call
+        tests, which call ``probe_clock_once``). ``preview_thread``: predict the body path on a
+        worker (off in unit tests: the tick predicts, and publishes at once), which runs the
+        prediction in a child process (``preview_in_child``, else on its own thread).
+        ``ask_gait``: ask the gait for its settings on a thread (off in unit tests, which call
         ``gait.ask_once``); their live changes are followed either way."""
         super().__init__(bus)
         s = self.s = settings or ModesSettings()
@@ -97,7 +99,9 @@ class ModesService(Service):
         self.gait = GaitSettingsWatch(bus)
         self._next_preview_ns = 0
         self._was_holding = False
-        self._worker = PathWorker(self._publish_preview) if preview_thread else None
+        self._worker = (
+            PathWorker(self._publish_preview, in_child=preview_in_child) if preview_thread else None
+        )
         self._camera = bus.latest(keys.CAMERA_INFO, wake=False)
         self._input_source = InputSource.UNKNOWN
         self._clock_lock = threading.Lock()
