@@ -17,6 +17,7 @@ import signal
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import ClassVar
 
@@ -37,6 +38,9 @@ log = logging.getLogger("hyperpalm.service")
 EARLY_TICK_S = 0.001
 """A tick_on_input service skips an early tick this close (plus a recent tick's cost) to the
 next scheduled one, so an input tick never makes the scheduled tick late."""
+TICK_COST_WINDOW = 64
+TICK_COST_QUANTILE = 0.9
+"""A recent tick's cost: this quantile of the latest TICK_COST_WINDOW ticks' durations."""
 
 
 class Service(abc.ABC):
@@ -133,8 +137,8 @@ class ServiceRunner:
         self.health_period_s = health_period_s
         self.params = ParamServer(service)
         self.stop_event = threading.Event()
-        self._tick_cost_s = 0.0
-        """A decaying peak of recent tick durations."""
+        self._recent_ticks: deque[float] = deque(maxlen=TICK_COST_WINDOW)
+        """The durations of the latest ticks, for ``tick_cost_s``."""
 
     def stop(self) -> None:
         self.stop_event.set()
@@ -150,7 +154,14 @@ class ServiceRunner:
             log.exception("%s: tick failed", svc.name)
         took = time.perf_counter() - started
         svc.stats.record_duration(took)
-        self._tick_cost_s = max(took, self._tick_cost_s * 0.99)
+        self._recent_ticks.append(took)
+
+    def tick_cost_s(self) -> float:
+        """What a tick costs now: the 90th percentile of the latest ``TICK_COST_WINDOW``. One
+        tick preempted for 5 ms says nothing of the next; a decaying peak of it held every
+        early tick back for a second (the gait's slowest frames waited 5 ms for their tick)."""
+        ticks = sorted(self._recent_ticks)
+        return ticks[int(TICK_COST_QUANTILE * (len(ticks) - 1))] if ticks else 0.0
 
     def _wait_until(self, deadline: float) -> None:
         """Sleep to ``deadline``; a tick_on_input service ticks early on each input meanwhile."""
@@ -164,7 +175,7 @@ class ServiceRunner:
             elif wake.wait(remaining):
                 wake.clear()
                 # Right before the deadline the scheduled tick serves the input anyway.
-                margin = EARLY_TICK_S + self._tick_cost_s
+                margin = EARLY_TICK_S + self.tick_cost_s()
                 if (
                     not self.stop_event.is_set()
                     and deadline - time.monotonic() > margin

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -124,3 +125,33 @@ def test_an_input_the_service_declines_waits_for_the_scheduled_tick() -> None:
         bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="b"))
         assert wait_for(lambda: svc.seen == ["a", "b"], timeout_s=5)
     assert svc.stats.ticks == 0
+
+
+class Hiccup(Service):
+    """Ticks take no time, except those told to sleep."""
+
+    name = "hiccup"
+    rate_hz = 100.0
+
+    def __init__(self, bus: MemoryBus) -> None:
+        super().__init__(bus)
+        self.sleep_s = 0.0
+
+    def tick(self, now_ns: int) -> None:
+        time.sleep(self.sleep_s)
+
+
+def test_one_slow_tick_does_not_make_the_next_early_ticks_wait() -> None:
+    svc = Hiccup(MemoryBus())
+    runner = ServiceRunner(svc)
+    for _ in range(20):
+        runner._tick()
+    svc.sleep_s = 0.2  # preempted once
+    runner._tick()
+    svc.sleep_s = 0.0
+    runner._tick()
+    assert runner.tick_cost_s() < 0.1, "one hiccup is not what a tick costs"
+    svc.sleep_s = 0.2
+    for _ in range(10):  # every tick slow now: that is what a tick costs
+        runner._tick()
+    assert runner.tick_cost_s() >= 0.2
