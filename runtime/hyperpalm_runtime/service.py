@@ -100,6 +100,11 @@ class Service(abc.ABC):
     def close(self) -> None:
         """Release drivers and hardware; called once after the last tick."""
 
+    def child_pids(self) -> list[int]:
+        """Processes this service runs as part of its work (a worker, a renderer): their CPU
+        counts in its Health ``cpu_s``."""
+        return []
+
 
 def rss_mb() -> float:
     try:
@@ -109,9 +114,21 @@ def rss_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
 
 
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a live process (0 if it is gone or unreadable)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return 0.0
+    # After the command's closing parenthesis: field 3 (state) first, utime 14, stime 15.
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def health_message(service: Service) -> Health:
     status, detail = service.health()
     usage = resource.getrusage(resource.RUSAGE_SELF)
+    children_s = sum(process_cpu_s(pid) for pid in service.child_pids())
     return Health(
         header=service.header(),
         service=service.name,
@@ -124,7 +141,7 @@ def health_message(service: Service) -> Health:
         tick_p99_ms=service.stats.duration_ms(99.0),
         malformed=service.bus.malformed,
         published=service.bus.published,
-        cpu_s=usage.ru_utime + usage.ru_stime,
+        cpu_s=usage.ru_utime + usage.ru_stime + children_s,
         rss_mb=rss_mb(),
     )
 

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import resource
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -11,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from hyperpalm_runtime import MemoryBus, RuntimeSettings, Service, ServiceRunner
+from hyperpalm_runtime.service import health_message
 from hyperpalm_runtime.testing import wait_for
 from hyperpalm_schemas import EStop, keys
 
@@ -155,3 +159,41 @@ def test_one_slow_tick_does_not_make_the_next_early_ticks_wait() -> None:
     for _ in range(10):  # every tick slow now: that is what a tick costs
         runner._tick()
     assert runner.tick_cost_s() >= 0.2
+
+
+class Parent(Service):
+    """Runs one child process as part of its work."""
+
+    name = "parent"
+    rate_hz = 1.0
+
+    def __init__(self, bus: MemoryBus, child: int) -> None:
+        super().__init__(bus)
+        self.child = child
+
+    def tick(self, now_ns: int) -> None:
+        pass
+
+    def child_pids(self) -> list[int]:
+        return [self.child]
+
+
+def test_health_counts_the_cpu_of_the_processes_a_service_runs() -> None:
+    burn = (
+        "import sys, time\n"
+        "t = time.process_time()\n"
+        "while time.process_time() - t < 0.5: pass\n"
+        "print('done', flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    child = subprocess.Popen([sys.executable, "-c", burn], stdout=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout is not None and child.stdout.readline().strip() == "done"
+        svc = Parent(MemoryBus(), child.pid)
+        own = resource.getrusage(resource.RUSAGE_SELF)
+        cpu_s = health_message(svc).cpu_s
+        assert cpu_s - (own.ru_utime + own.ru_stime) >= 0.45
+    finally:
+        child.kill()
+        child.wait()
+    assert health_message(Parent(MemoryBus(), child.pid)).cpu_s < cpu_s  # gone: not counted

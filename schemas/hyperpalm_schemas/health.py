@@ -30,5 +30,7 @@ class Health(Message):
         default=0, ge=0, description="messages dropped as undecodable or invalid"
     )
     published: int = Field(default=0, ge=0)
-    cpu_s: float = Field(default=0.0, ge=0.0, description="process CPU time so far")
+    cpu_s: float = Field(
+        default=0.0, ge=0.0, description="process CPU time so far, with the processes it runs"
+    )
     rss_mb: float = Field(default=0.0, ge=0.0)

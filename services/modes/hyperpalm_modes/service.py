@@ -158,6 +158,10 @@ class ModesService(Service):
         if self._worker is not None:
             self._worker.close()
 
+    def child_pids(self) -> list[int]:
+        pid = self._worker.child_pid if self._worker is not None else None
+        return [pid] if pid is not None else []
+
     def apply_settings(self, new: HyperpalmSettings) -> None:
         """The mapping and debouncing take the new settings at once; a drive in progress goes
         on from where it is, slewing to the new target."""

@@ -310,6 +310,9 @@ class ServoBridgeService(Service):
             f"{self.driver.name}; {detail}; driver faults {self.fault_total}{imu}",
         )
 
+    def child_pids(self) -> list[int]:
+        return self.driver.child_pids()
+
     def close(self) -> None:
         try:
             self.driver.set_torque(False)

@@ -57,6 +57,10 @@ class ServoDriver(abc.ABC):
         """A JPEG of the robot's front view, where the driver renders or owns one."""
         return None
 
+    def child_pids(self) -> list[int]:
+        """Processes the driver runs (the sim's renderer): their CPU counts as the bridge's."""
+        return []
+
     def close(self) -> None:
         """Release the hardware; torque off first."""
 

@@ -218,6 +218,10 @@ class SimDriver(ServoDriver):
             self._busy = False
             self._frame_ready.set()
 
+    def child_pids(self) -> list[int]:
+        proc = self._cam_proc
+        return [proc.pid] if proc is not None and proc.poll() is None else []
+
     def close(self) -> None:
         self._closing = True
         proc = self._cam_proc
