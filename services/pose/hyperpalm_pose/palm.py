@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from hyperpalm_pose.geometry import F64
@@ -9,22 +11,42 @@ from hyperpalm_schemas.camera_model import Intrinsics
 
 PALM_OUTLINE = (0, 5, 9, 13, 17)
 """Wrist, index, middle, ring and pinky knuckles: the palm polygon without the thumb's bulge."""
+_OUTLINE = np.array(PALM_OUTLINE)
+_NEXT = np.roll(np.arange(len(PALM_OUTLINE)), -1)
 
 
 def patch_depth(depth: np.ndarray, uv: F64, half: int, near_m: float | None, band_m: float) -> F64:
     """Median valid depth in a patch around each pixel; 0 where nothing valid is near the hand."""
     h, w = depth.shape
-    r = np.arange(-half, half + 1)
-    du, dv = np.meshgrid(r, r)
-    uu = np.clip(np.rint(uv[:, 0]).astype(int)[:, None] + du.ravel(), 0, w - 1)
-    vv = np.clip(np.rint(uv[:, 1]).astype(int)[:, None] + dv.ravel(), 0, h - 1)
+    du, dv = _patch_offsets(half)
+    uu = np.clip(np.rint(uv[:, 0]).astype(np.intp)[:, None] + du, 0, w - 1)
+    vv = np.clip(np.rint(uv[:, 1]).astype(np.intp)[:, None] + dv, 0, h - 1)
     z = depth[vv, uu].astype(np.float64)
-    z[z <= 0] = np.nan
+    bad = z <= 0
     if near_m is not None:
         # Background rejection: only depths near the hand's own depth count.
-        z[np.abs(z - near_m) > band_m] = np.nan
+        bad |= np.abs(z - near_m) > band_m
+    z[bad] = np.nan
     med = row_nanmedian(z)
     return np.where(np.isfinite(med), med, 0.0)
+
+
+@cache
+def _patch_offsets(half: int) -> tuple[np.ndarray, np.ndarray]:
+    """Column and row offsets of a (2 half + 1)² patch, row-major."""
+    r = np.arange(-half, half + 1)
+    du, dv = np.meshgrid(r, r)
+    return du.ravel(), dv.ravel()
+
+
+def median(x: F64) -> float:
+    """``np.median`` of a 1-D array without NaN, without its generic-axis overhead."""
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, (k - 1, k))
+    return float((part[k - 1] + part[k]) / 2)
 
 
 def row_nanmedian(z: F64) -> F64:
@@ -49,28 +71,39 @@ def fan_pattern(rows: int) -> F64:
 FAN = fan_pattern(12)
 
 
+_BASES = np.array([5, 9, 13, 17])
+# Segment ends as rows of the landmarks extended by the middles of the fingers' first
+# phalanges (rows 21-24): per finger mid → PIP → DIP → tip, then the thumb's MCP → IP → tip.
+_MIDS = 21 + np.arange(4)
+_SEG_START = np.concatenate(
+    [np.column_stack([_MIDS, _BASES + 1, _BASES + 2]).ravel(), np.array([2, 3])]
+)
+_SEG_END = np.concatenate(
+    [np.column_stack([_BASES + 1, _BASES + 2, _BASES + 3]).ravel(), np.array([3, 4])]
+)
+
+
 def finger_segments(uv: F64) -> tuple[F64, F64]:
     """2-D segments (starts, ends) of the fingers beyond the middle of their first phalanx and
     of the thumb beyond its MCP: what can lie in front of the palm when a finger curls."""
-    starts, ends = [], []
-    for base in (5, 9, 13, 17):
-        chain = [0.5 * (uv[base] + uv[base + 1]), uv[base + 1], uv[base + 2], uv[base + 3]]
-        starts += chain[:-1]
-        ends += chain[1:]
-    starts += [uv[2], uv[3]]
-    ends += [uv[3], uv[4]]
-    return np.array(starts), np.array(ends)
+    ext = np.concatenate([uv[:, :2], 0.5 * (uv[_BASES, :2] + uv[_BASES + 1, :2])])
+    return ext[_SEG_START], ext[_SEG_END]
 
 
 def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
     """True for pixels farther than ``radius_px`` from every finger segment (image plane)."""
     a, b = finger_segments(uv)
     ab = b - a
-    t = np.einsum("nsk,sk->ns", px[:, None, :] - a[None], ab) / np.maximum(
-        np.einsum("sk,sk->s", ab, ab), 1e-9
-    )
-    closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
-    d2 = np.sum((px[:, None, :] - closest) ** 2, axis=-1)
+    inv = 1.0 / np.maximum(np.sum(ab * ab, axis=1), 1e-9)
+    # (pixels, segments): offsets from each segment's start, the clamped projection on it.
+    dx = px[:, 0:1] - a[:, 0]
+    dy = px[:, 1:2] - a[:, 1]
+    t = (dx * ab[:, 0] + dy * ab[:, 1]) * inv
+    np.clip(t, 0.0, 1.0, out=t)
+    dx -= t * ab[:, 0]
+    dy -= t * ab[:, 1]
+    d2 = dx * dx
+    d2 += dy * dy
     return np.asarray(d2.min(axis=1) > radius_px**2)
 
 
@@ -85,32 +118,35 @@ def palm_samples(
     With ``finger_m`` > 0, samples within that distance (at the palm's depth) of a finger or
     thumb in the image are left out: a curled finger in front of the palm is not palm.
     """
-    poly = uv[list(PALM_OUTLINE)]
+    poly = uv[_OUTLINE, :2]
     c = poly.mean(axis=0)
     a = shrink * (poly - c)
-    b = np.roll(a, -1, axis=0)
+    b = a[_NEXT]
     # (N samples, M triangles, 2): c + u a_m + v b_m
     px = c + FAN[:, None, 0:1] * a[None] + FAN[:, None, 1:2] * b[None]
-    px = px.reshape(-1, 2)
-    ui = np.rint(px[:, 0]).astype(np.int64)
-    vi = np.rint(px[:, 1]).astype(np.int64)
-    inside = (ui >= 0) & (ui < depth.shape[1]) & (vi >= 0) & (vi < depth.shape[0])
-    if not inside.any():
-        return np.zeros((0, 3)), 0.0, 0.0
-    ui, vi = ui[inside], vi[inside]
+    pix = np.rint(px.reshape(-1, 2))
+    considered = len(pix)
+    h, w = depth.shape
+    inside = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
+    if not inside.all():
+        if not inside.any():
+            return np.zeros((0, 3)), 0.0, 0.0
+        pix = pix[inside]
+    ui, vi = pix[:, 0].astype(np.intp), pix[:, 1].astype(np.intp)
     z = depth[vi, ui].astype(np.float64)
     ok = z > 0
-    considered = len(px)
     visible = 1.0
     if finger_m > 0 and ok.any():
-        radius = finger_m * k.fx / float(np.median(z[ok]))
-        free = far_from_fingers(np.column_stack([ui, vi]).astype(np.float64), uv, radius)
-        visible = float(free.sum() / len(px))
-        if free.sum() >= 24:  # else the palm is all but hidden: keep what there is
+        radius = finger_m * k.fx / median(z[ok])
+        free = far_from_fingers(pix, uv, radius)
+        n_free = int(np.count_nonzero(free))
+        visible = n_free / considered
+        if n_free >= 24:  # else the palm is all but hidden: keep what there is
             ok &= free
-            considered -= int((~free).sum())
-    pts = k.deproject(ui[ok].astype(np.float64), vi[ok].astype(np.float64), z[ok])
-    return pts, float(ok.sum() / max(considered, 1)), visible
+            considered -= len(free) - n_free
+    pix, z = pix[ok], z[ok]
+    pts = k.deproject(pix[:, 0], pix[:, 1], z)
+    return pts, float(len(z) / max(considered, 1)), visible
 
 
 def knuckle_gap(
