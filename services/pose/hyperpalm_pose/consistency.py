@@ -20,22 +20,30 @@ UNTRUSTED_QUALITY = 0.3
 """The quality an untrusted frame gets at most."""
 
 
-def world_normal_deg(normal: F64, world_m: F64 | None) -> float:
-    """Angle between a palm normal and the world landmarks' own palm normal; 0 without them.
+def world_axes(world_m: F64 | None) -> F64 | None:
+    """The world landmarks' own palm frame (hand axes as columns); None without them."""
+    if world_m is None or not np.isfinite(world_m).all():
+        return None
+    return palm_frame(np.asarray(world_m, dtype=np.float64))[1]
+
+
+def world_normal_deg(normal: F64, axes: F64 | None) -> float:
+    """Angle between a palm normal and the world landmarks' own palm normal (``axes`` from
+    ``world_axes``); 0 without them.
 
     Both follow the same palm-side rule (``palm_normal_sign``), so a normal on the wrong side
     of the palm shows as about 180°."""
-    if world_m is None or not np.isfinite(world_m).all():
+    if axes is None:
         return 0.0
-    own = palm_frame(np.asarray(world_m, dtype=np.float64))[1][:, 2]
-    return float(np.degrees(np.arccos(np.clip(np.dot(normal, own), -1.0, 1.0))))
+    return float(np.degrees(np.arccos(np.clip(np.dot(normal, axes[:, 2]), -1.0, 1.0))))
 
 
-def world_rotation_deg(rotation: F64, world_m: F64 | None) -> float:
-    """Angle between a hand rotation and the world landmarks' own palm frame; 0 without them."""
-    if world_m is None or not np.isfinite(world_m).all():
+def world_rotation_deg(rotation: F64, axes: F64 | None) -> float:
+    """Angle between a hand rotation and the world landmarks' own palm frame (``axes`` from
+    ``world_axes``); 0 without them."""
+    if axes is None:
         return 0.0
-    return geodesic_deg(rotation, palm_frame(np.asarray(world_m, dtype=np.float64))[1])
+    return geodesic_deg(rotation, axes)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,8 @@ The camera model is ``hyperpalm_schemas.camera_model``; rotation conversions are
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -15,6 +17,7 @@ F64 = NDArray[np.float64]
 WRIST, THUMB_CMC, INDEX_MCP, MIDDLE_MCP, RING_MCP, PINKY_MCP = 0, 1, 5, 9, 13, 17
 PALM = (WRIST, INDEX_MCP, MIDDLE_MCP, RING_MCP, PINKY_MCP)
 """The palm's rigid landmarks: they do not move when the fingers flex."""
+_PALM = np.array(PALM)
 
 R_REF: F64 = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 """Hand axes (columns x, y=fingers, z=palm normal) for a palm facing the camera, fingers up."""
@@ -28,7 +31,7 @@ def cross3(a: F64, b: F64) -> F64:
 
 
 def normalize(v: F64) -> F64:
-    n = np.linalg.norm(v)
+    n = math.sqrt(float(v @ v))  # np.linalg.norm's own formula for a vector, at a third the cost
     return v / n if n > 1e-12 else v
 
 
@@ -51,7 +54,7 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
     """(palm centre, hand axes as columns) of 21 landmarks in any frame: the best plane of the
     wrist and four knuckles, its normal on the palm side (``palm_normal_sign``), y towards the
     middle knuckle. Real palms are not flat; the plane is the least-squares one."""
-    palm = points[list(PALM)]
+    palm = points[_PALM]
     centre = palm.mean(axis=0)
     normal = np.linalg.svd(palm - centre)[2][2]
     if np.dot(normal, palm_normal_sign(points)) < 0:
@@ -61,22 +64,38 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
 
 def kabsch(src: F64, dst: F64, w: F64 | None = None) -> tuple[F64, F64]:
     """Rotation R and translation t minimising sum w |R src + t - dst|²."""
-    w = np.ones(len(src)) if w is None else w
-    ws = w / w.sum()
+    ws = np.full(len(src), 1.0 / len(src)) if w is None else w / w.sum()
     cs, cd = ws @ src, ws @ dst
     h = (src - cs).T @ ((dst - cd) * ws[:, None])
     u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    r = vt.T @ u.T
+    if det3(r) < 0:  # a reflection: flip the least certain axis
+        r = (vt.T * _FLIP_Z) @ u.T
     return r, cd - r @ cs
 
 
-def fit_plane_tls(p: F64, w: F64 | None = None) -> tuple[F64, F64, float]:
-    """Total least squares plane: (centroid, unit normal, rms orthogonal residual)."""
-    w = np.ones(len(p)) if w is None else w
+_FLIP_Z = np.array([1.0, 1.0, -1.0])
+
+
+def det3(m: F64) -> float:
+    """Determinant of a 3x3 matrix (``np.linalg.det`` costs five times more at this size)."""
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    return float(a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g))
+
+
+def tls_plane(p: F64, w: F64) -> tuple[F64, F64, float, F64]:
+    """Weighted total least squares plane: (centroid, unit normal, rms orthogonal residual,
+    each point's signed residual)."""
     ws = w / w.sum()
     c = ws @ p
     d = p - c
     cov = (d * ws[:, None]).T @ d
     evals, evecs = np.linalg.eigh(cov)
-    return c, evecs[:, 0], float(np.sqrt(max(evals[0], 0.0)))
+    n = evecs[:, 0]
+    return c, n, math.sqrt(max(float(evals[0]), 0.0)), d @ n
+
+
+def fit_plane_tls(p: F64, w: F64 | None = None) -> tuple[F64, F64, float]:
+    """Total least squares plane: (centroid, unit normal, rms orthogonal residual)."""
+    c, n, rms, _ = tls_plane(p, np.ones(len(p)) if w is None else w)
+    return c, n, rms

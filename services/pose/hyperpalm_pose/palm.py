@@ -149,15 +149,13 @@ def palm_samples(
     return pts, float(len(z) / max(considered, 1)), visible
 
 
-def knuckle_gap(
-    depth: np.ndarray, uv: F64, rays: F64, c: F64, n: F64, near_m: float, band_m: float
-) -> float:
-    """Median distance (m, along z) between the depth at these palm landmarks and the skin
-    plane (point ``c``, normal ``n``) on their rays; 0 when none has depth. A plane fitted to
-    something else than the palm (a thumb or fingers across it) misses the knuckles."""
-    z = patch_depth(depth, uv, 2, near_m, band_m)
+def knuckle_gap(z: F64, rays: F64, c: F64, n: F64) -> float:
+    """Median distance (m, along z) between the depth ``z`` at palm landmarks (``patch_depth``,
+    0 = none) and the skin plane (point ``c``, normal ``n``) on their rays; 0 when none has
+    depth. A plane fitted to something else than the palm (a thumb or fingers across it)
+    misses the knuckles."""
     ok = z > 0
     if not ok.any():
         return 0.0
     on_plane = (np.dot(c, n) / (rays[ok] @ n)) * rays[ok][:, 2]
-    return float(np.median(np.abs(z[ok] - on_plane)))
+    return median(np.abs(z[ok] - on_plane))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, replace
 from itertools import combinations
@@ -12,6 +13,7 @@ import numpy as np
 from hyperpalm_pose.consistency import (
     UNTRUSTED_QUALITY,
     MotionGate,
+    world_axes,
     world_normal_deg,
     world_rotation_deg,
 )
@@ -21,13 +23,14 @@ from hyperpalm_pose.geometry import (
     F64,
     PALM,
     cross3,
-    fit_plane_tls,
+    det3,
     frame_from_axes,
     normalize,
     palm_frame,
+    tls_plane,
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
-from hyperpalm_pose.palm import knuckle_gap, palm_samples, patch_depth
+from hyperpalm_pose.palm import knuckle_gap, median, palm_samples, patch_depth
 from hyperpalm_pose.registry import register
 from hyperpalm_pose.shapefit import ShapeFit, ShapeTracker
 from hyperpalm_pose.windows import sample_windows
@@ -42,6 +45,7 @@ from hyperpalm_schemas.rotations import (
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
+_PALM = np.array(PALM)
 
 
 @dataclass(frozen=True)
@@ -172,7 +176,7 @@ class RobustEstimator(PoseEstimator):
         if plane is None:
             return self._palm_unseen(uv, depth_m, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
-        palm_uv = uv[list(PALM)]
+        palm_uv = uv[_PALM]
         rays = k.rays(palm_uv)
         surface_hits = rays * (np.dot(c, n) / (rays @ n))[:, None]
         across = cross3(surface_hits[_I] - surface_hits[_P], surface_hits[_M] - surface_hits[_W])
@@ -195,12 +199,15 @@ class RobustEstimator(PoseEstimator):
             rotation = frame_from_axes(pts[_M] - pts[_W], n)
             position = pts.mean(axis=0)
         inliers = int(keep.sum())
-        fit = self._shape_fit(uv, world_m, depth_m, k, z_ref)
+        # The depth at each landmark, near the palm's: for the shape fit and the knuckle gap.
+        z_lm = patch_depth(depth_m, uv, 2, z_ref, o.band_m)
+        fit = self._shape_fit(uv, world_m, depth_m, k, z_ref, z_lm)
         # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
         # depth at the palm landmarks themselves against the fitted skin plane.
-        world_deg = world_normal_deg(n, world_m)
-        gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
-        turn_deg = world_rotation_deg(rotation, world_m)
+        axes = world_axes(world_m)
+        world_deg = world_normal_deg(n, axes)
+        gap_mm = 1000 * knuckle_gap(z_lm[_PALM][keep], rays[keep], c, n)
+        turn_deg = world_rotation_deg(rotation, axes)
         # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
         plausible = (
             world_deg <= o.max_world_deg
@@ -232,8 +239,8 @@ class RobustEstimator(PoseEstimator):
             self._trusted = (position, rotation)
         else:
             position, rotation = self._untrusted_pose(fit, t_s, position, rotation)
-        quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
-        quality = float(np.clip(quality, 0.35, 1.0))
+        quality = valid_frac * math.exp(-rms / 0.006) * (0.6 + 0.4 * inliers / 5)
+        quality = min(max(quality, 0.35), 1.0)
         if not trusted:
             quality = min(quality, UNTRUSTED_QUALITY)
         details = {
@@ -306,12 +313,19 @@ class RobustEstimator(PoseEstimator):
         return replace(res, quality=min(res.quality, UNTRUSTED_QUALITY), note=note)
 
     def _shape_fit(
-        self, uv: F64, world_m: F64 | None, depth: np.ndarray, k: Intrinsics, z_ref: float
+        self,
+        uv: F64,
+        world_m: F64 | None,
+        depth: np.ndarray,
+        k: Intrinsics,
+        z_ref: float,
+        z_lm: F64 | None = None,
     ) -> ShapeFit | None:
+        """``z_lm``: the landmarks' depth near ``z_ref``, when already sampled."""
         if world_m is None or not np.isfinite(world_m).all():
             return None
         return self.shape.fit(
-            uv, np.asarray(world_m, dtype=np.float64), depth, k, z_ref, self.o.band_m
+            uv, np.asarray(world_m, dtype=np.float64), depth, k, z_ref, self.o.band_m, z_lm
         )
 
     def _bias(self) -> F64:
@@ -325,7 +339,7 @@ class RobustEstimator(PoseEstimator):
         o = self.o
         width = o.shape_agree_deg
         if self._disagree:
-            width = max(width, o.shape_agree_median * float(np.median(self._disagree)))
+            width = max(width, o.shape_agree_median * _median_of(self._disagree))
         self._disagree.append(shape_deg)
         return max(1.0 - (shape_deg / width) ** 2, 0.0) ** 2
 
@@ -379,7 +393,7 @@ class RobustEstimator(PoseEstimator):
             valid_frac, self._visible = float(ok.mean()), 1.0
         if len(pts) < 12:
             return None
-        z_ref = float(np.median(pts[:, 2]))
+        z_ref = median(pts[:, 2])
         # Background rejection: the palm is a thin slab near its median depth.
         pts = pts[np.abs(pts[:, 2] - z_ref) < o.band_m]
         if len(pts) < 12:
@@ -390,15 +404,13 @@ class RobustEstimator(PoseEstimator):
             n = normalize(np.array([coef[0], coef[1], -1.0]))
             c = pts.mean(axis=0)
             return c, n, float(np.std((pts - c) @ n)), valid_frac, z_ref
-        w = np.ones(len(pts))
-        c, n, rms = fit_plane_tls(pts, w)
+        c, n, rms, r = tls_plane(pts, np.ones(len(pts)))
         for _ in range(2):
-            r = (pts - c) @ n
-            scale = max(4.685 * 1.4826 * float(np.median(np.abs(r))), 0.003)
-            w = np.clip(1 - (r / scale) ** 2, 0, None) ** 2  # Tukey biweight
+            scale = max(4.685 * 1.4826 * median(np.abs(r)), 0.003)
+            w = np.maximum(1 - (r / scale) ** 2, 0.0) ** 2  # Tukey biweight
             if w.sum() < 6:
                 break
-            c, n, rms = fit_plane_tls(pts, w)
+            c, n, rms, r = tls_plane(pts, w)
         return c, n, rms, valid_frac, z_ref
 
     def _rigid_fit(self, pts: F64, n: F64, world_m: F64 | None) -> tuple[F64, F64, np.ndarray, F64]:
@@ -449,8 +461,16 @@ class RobustEstimator(PoseEstimator):
 
 def _nearest_rotation(m: F64) -> F64:
     u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
+    if det3(u @ vt) < 0:
+        u = u * np.array([1.0, 1.0, -1.0])
+    return np.asarray(u @ vt)
+
+
+def _median_of(values: deque[float]) -> float:
+    """``np.median`` of a few floats, without building an array."""
+    v = sorted(values)
+    h = len(v) // 2
+    return v[h] if len(v) % 2 else (v[h - 1] + v[h]) / 2
 
 
 def blend(a: F64, b: F64, w: float) -> F64:

@@ -13,6 +13,7 @@ from the pixels (in the image plane) and the depth (the tilt).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,13 +90,16 @@ class ShapeTracker:
         k: Intrinsics,
         near_m: float,
         band_m: float,
+        z: F64 | None = None,
     ) -> ShapeFit | None:
         """Update the shape with ``world_m``, then fit it to the pixels and the depth at them
         (a robust Gauss-Newton fit of rotation, translation and scale); None with too few
-        landmarks on the hand or a fit that is not a hand's size."""
+        landmarks on the hand or a fit that is not a hand's size. ``z``: the landmarks'
+        ``patch_depth(depth, uv, 2, near_m, band_m)`` when the caller has it already."""
         to_shape = self.update(world_m)
         assert self.shape is not None
-        z = patch_depth(depth, uv, 2, near_m, band_m)
+        if z is None:
+            z = patch_depth(depth, uv, 2, near_m, band_m)
         ok = z > 0
         if ok.sum() < self.o.min_landmarks:
             return None
@@ -107,6 +111,19 @@ class ShapeTracker:
             return None  # not a hand's size: the fit latched onto something else
         centre, axes = palm_frame(self.shape)
         return ShapeFit(s * r @ centre + t, r @ axes, s, inliers)
+
+
+# The derivatives of a joint's camera coordinates X, Y, Z, and of its depth residual before its
+# sd, by the seven parameters: rotation (left, d(exp(w) a)/dw = -[a]x), translation, log scale:
+# dX = (0, a2, -a1, 1, 0, 0, a0), dY = (-a2, 0, a0, 0, 1, 0, a1), dZ = (a1, -a0, 0, 0, 0, 1, a2),
+# d(depth) = dZ with a2 - s off for the scale (the skin offset scales too). As gathers from a
+# row's (a0, a1, a2, 1, 0, a2 - s off), with signs.
+_D_IDX = np.array(
+    [[4, 2, 1, 3, 4, 4, 0], [2, 4, 0, 4, 3, 4, 1], [1, 0, 4, 4, 4, 3, 2], [1, 0, 4, 4, 4, 3, 5]]
+)
+_D_SIGN = np.ones((4, 7))
+_D_SIGN[0, 2] = _D_SIGN[1, 0] = _D_SIGN[2, 1] = _D_SIGN[3, 1] = -1.0
+_DAMP = 1e-6 * np.eye(7)
 
 
 def fit_pose(
@@ -123,61 +140,71 @@ def fit_pose(
     rays = k.rays(uv)
     r, s = r0, 1.0
     a = shape @ r.T
-    t = np.median(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok], axis=0)
-    jac = np.zeros((3 * n, 7))
-    res = np.zeros(3 * n)
-    ju, jv, jz = jac[:n], jac[n : 2 * n], jac[2 * n :]
-    fu, fv, sz = k.fx / o.pixel_sd_px, k.fy / o.pixel_sd_px, 1.0 / o.depth_sd_m
-    wz = ok.astype(np.float64)
+    t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
+    f = np.array([k.fx, k.fy]) / o.pixel_sd_px
+    px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
+    sz = 1.0 / o.depth_sd_m
+    okf = ok.astype(np.float64)
+    ext = np.zeros((n, 6))
+    ext[:, 3] = 1.0
+    jac = np.empty((n, 3, 7))
+    res = np.empty((n, 3))
+    jm, rv = jac.reshape(3 * n, 7), res.reshape(3 * n)
+    wz = okf
     for it in range(o.iterations):
         a = s * shape @ r.T
         x = a + t
         zc = x[:, 2]
-        if (zc <= 0.05).any():
+        if zc.min() <= 0.05:
             return None
         iz = 1.0 / zc
-        pu, pv = x[:, 0] * iz, x[:, 1] * iz
-        ru = fu * pu + (k.cx - uv[:, 0]) / o.pixel_sd_px
-        rv = fv * pv + (k.cy - uv[:, 1]) / o.pixel_sd_px
-        rz = np.where(ok, (zc - s * off - z) * sz, 0.0)
+        p = x[:, :2] * iz[:, None]  # (pu, pv)
+        ruv = f * p + px_off
+        soff = s * off
+        rz = (zc - soff - z) * sz  # weighted by 0 where there is no depth
         c2 = (o.tukey if it >= 2 else 3 * o.tukey) ** 2
-        wp = np.maximum(1 - (ru * ru + rv * rv) / c2, 0.0)  # sqrt of Tukey's weight
-        wz = np.where(ok, np.maximum(1 - rz * rz / c2, 0.0), 0.0)
-        # Columns: rotation (left, d(exp(w) a)/dw = -[a]x), translation, log scale.
-        # dX = (0, a2, -a1, 1, 0, 0, a0), dY = (-a2, 0, a0, 0, 1, 0, a1),
-        # dZ = (a1, -a0, 0, 0, 0, 1, a2)
-        a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-        gu, gv = fu * iz * wp, fv * iz * wp  # d(u)/dX, d(v)/dY
-        hu, hv = -gu * pu, -gv * pv  # d(u)/dZ, d(v)/dZ
-        ju[:, 0] = hu * a1
-        ju[:, 1] = gu * a2 - hu * a0
-        ju[:, 2] = -gu * a1
-        ju[:, 3] = gu
-        ju[:, 5] = hu
-        ju[:, 6] = gu * a0 + hu * a2
-        jv[:, 0] = -gv * a2 + hv * a1
-        jv[:, 1] = -hv * a0
-        jv[:, 2] = gv * a0
-        jv[:, 4] = gv
-        jv[:, 5] = hv
-        jv[:, 6] = gv * a1 + hv * a2
-        gz = sz * wz
-        jz[:, 0] = gz * a1
-        jz[:, 1] = -gz * a0
-        jz[:, 5] = gz
-        jz[:, 6] = gz * (a2 - s * off)
-        res[:n], res[n : 2 * n], res[2 * n :] = ru * wp, rv * wp, rz * wz
-        step = np.asarray(np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(7), -jac.T @ res), np.float64)
+        ruv2 = ruv * ruv
+        wp = np.maximum(1 - (ruv2[:, 0] + ruv2[:, 1]) / c2, 0.0)  # sqrt of Tukey's weight
+        wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
+        ext[:, :3] = a
+        ext[:, 5] = a[:, 2] - soff
+        d = ext[:, _D_IDX] * _D_SIGN  # (n, [dX, dY, dZ, d depth], 7)
+        # d(u)/d. = fu/Z (dX - pu dZ), d(v)/d. likewise, each weighted.
+        wpc = wp[:, None]
+        jac[:, :2] = (f * iz[:, None] * wpc)[:, :, None] * (d[:, :2] - p[:, :, None] * d[:, 2:3])
+        jac[:, 2] = (sz * wz)[:, None] * d[:, 3]
+        res[:, :2] = ruv * wpc
+        res[:, 2] = rz * wz
+        jt = jm.T
+        step = np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv))
         r = _rodrigues(step[:3]) @ r
         t = t + step[3:6]
-        s = s * float(np.exp(min(max(step[6], -0.3), 0.3)))
-    return r, t, s, int((wz > 0).sum())
+        s = s * math.exp(min(max(float(step[6]), -0.3), 0.3))
+    return r, t, s, int(np.count_nonzero(wz))
+
+
+def _median_rows(x: F64) -> F64:
+    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead."""
+    m = len(x)
+    h = m // 2
+    if m % 2:
+        return np.asarray(np.partition(x, h, axis=0)[h])
+    part = np.partition(x, (h - 1, h), axis=0)
+    return np.asarray((part[h - 1] + part[h]) / 2)
 
 
 def _rodrigues(v: F64) -> F64:
-    th = float(np.sqrt(v @ v))
+    x, y, z = float(v[0]), float(v[1]), float(v[2])
+    th = math.sqrt(x * x + y * y + z * z)
     if th < 1e-12:
         return np.eye(3)
-    kx, ky, kz = v / th
-    km = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
-    return np.eye(3) + np.sin(th) * km + (1 - np.cos(th)) * (km @ km)
+    kx, ky, kz = x / th, y / th, z / th
+    sn, cs = math.sin(th), 1.0 - math.cos(th)
+    # I + sin θ [k]x + (1 - cos θ) [k]x², written out.
+    return np.array(
+        [
+            [1.0 - cs * (ky * ky + kz * kz), cs * kx * ky - sn * kz, cs * kx * kz + sn * ky],
+            [cs * kx * ky + sn * kz, 1.0 - cs * (kx * kx + kz * kz), cs * ky * kz - sn * kx],
+            [cs * kx * kz - sn * ky, cs * ky * kz + sn * kx, 1.0 - cs * (kx * kx + ky * ky)],
+        ]
+    )
