@@ -19,8 +19,9 @@ def patch_depth(depth: np.ndarray, uv: F64, half: int, near_m: float | None, ban
     """Median valid depth in a patch around each pixel; 0 where nothing valid is near the hand."""
     h, w = depth.shape
     du, dv = _patch_offsets(half)
-    uu = np.clip(np.rint(uv[:, 0]).astype(np.intp)[:, None] + du, 0, w - 1)
-    vv = np.clip(np.rint(uv[:, 1]).astype(np.intp)[:, None] + dv, 0, h - 1)
+    # np.minimum(np.maximum()) is np.clip at a third of its call cost.
+    uu = np.minimum(np.maximum(np.rint(uv[:, 0]).astype(np.intp)[:, None] + du, 0), w - 1)
+    vv = np.minimum(np.maximum(np.rint(uv[:, 1]).astype(np.intp)[:, None] + dv, 0), h - 1)
     z = depth[vv, uu].astype(np.float64)
     bad = z <= 0
     if near_m is not None:
@@ -99,7 +100,7 @@ def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
     dx = px[:, 0:1] - a[:, 0]
     dy = px[:, 1:2] - a[:, 1]
     t = (dx * ab[:, 0] + dy * ab[:, 1]) * inv
-    np.clip(t, 0.0, 1.0, out=t)
+    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
     dx -= t * ab[:, 0]
     dy -= t * ab[:, 1]
     d2 = dx * dx

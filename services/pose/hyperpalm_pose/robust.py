@@ -46,6 +46,7 @@ from hyperpalm_schemas.rotations import (
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
 _PALM = np.array(PALM)
+_EX, _EY = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -429,20 +430,20 @@ class RobustEstimator(PoseEstimator):
                 size = np.sum(np.linalg.norm(seen, axis=1)) / np.sum(np.linalg.norm(own, axis=1))
                 self.reference = own * size
                 self.ref_count = o.world_weight
-        e1 = normalize(cross3(np.array([0.0, 1.0, 0.0]), n))
-        if np.linalg.norm(e1) < 0.5:
-            e1 = normalize(cross3(np.array([1.0, 0.0, 0.0]), n))
+        e1 = normalize(cross3(_EY, n))
+        if float(e1 @ e1) < 0.25:
+            e1 = normalize(cross3(_EX, n))
         e2 = cross3(n, e1)
-        q = np.column_stack([pts @ e1, pts @ e2])
+        q = pts @ np.column_stack([e1, e2])
         keep = np.ones(5, dtype=bool)
         if o.reject_outliers:
             keep = consensus(self.reference, q, o.outlier_m)
         ang, t = procrustes_2d(self.reference, q, keep)
-        x = np.cos(ang) * e1 + np.sin(ang) * e2
+        x = math.cos(ang) * e1 + math.sin(ang) * e2
         y = cross3(n, x)
         rotation = np.column_stack([x, y, n])
-        surface = t[0] * e1 + t[1] * e2 + np.dot(pts.mean(axis=0), n) * n
-        local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
+        surface = t[0] * e1 + t[1] * e2 + np.dot(pts.sum(axis=0) / len(pts), n) * n
+        local = (pts - surface) @ rotation[:, :2]
         return rotation, surface, keep, local
 
     def _learn(self, local: F64, keep: np.ndarray) -> None:
@@ -485,8 +486,9 @@ def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
     a0, b0 = a - ca, b - cb
     s = np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])
     c = np.sum(a0[:, 0] * b0[:, 0] + a0[:, 1] * b0[:, 1])
-    ang = float(np.arctan2(s, c))
-    return ang, cb - planar_rotation(ang) @ ca
+    ang = math.atan2(float(s), float(c))
+    co, si = math.cos(ang), math.sin(ang)
+    return ang, cb - np.array([co * ca[0] - si * ca[1], si * ca[0] + co * ca[1]])
 
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
@@ -495,6 +497,7 @@ def apply_2d(ref: F64, ang: float, t: F64) -> F64:
 
 SUBSETS = np.array([[i not in drop for i in range(5)] for drop in combinations(range(5), 2)])
 """Every three of the five palm landmarks (10 × 5 masks): a jump of up to two cannot steer all."""
+_SUBSETS_F = SUBSETS.astype(np.float64)
 
 
 def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
@@ -503,7 +506,7 @@ def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
     Each three-landmark fit (all ten at once) votes with the landmarks within ``tol_m`` of it;
     the largest set, then the smallest residual, wins. A greedy worst-first rejection let one
     large jump pull the fit onto it and drop a good landmark instead."""
-    m = SUBSETS.astype(np.float64)
+    m = _SUBSETS_F
     ca, cb = (m @ ref) / 3.0, (m @ q) / 3.0
     a0 = ref[None] - ca[:, None]
     b0 = q[None] - cb[:, None]
