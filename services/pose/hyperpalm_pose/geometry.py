@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from hyperpalm_schemas.camera_model import Intrinsics
+
 F64 = NDArray[np.float64]
 
 # Landmark indices (MediaPipe hand topology).
@@ -21,6 +23,23 @@ _PALM = np.array(PALM)
 
 R_REF: F64 = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 """Hand axes (columns x, y=fingers, z=palm normal) for a palm facing the camera, fingers up."""
+
+
+def pixel_rays(k: Intrinsics, uv: F64) -> F64:
+    """``k.rays(uv)`` (rays with z = 1 through pixels, (N, 3)), filled in place of stacked."""
+    out = np.ones((len(uv), 3))
+    out[:, 0] = (uv[:, 0] - k.cx) / k.fx
+    out[:, 1] = (uv[:, 1] - k.cy) / k.fy
+    return out
+
+
+def deproject(k: Intrinsics, u: F64, v: F64, z: F64) -> F64:
+    """``k.deproject(u, v, z)`` for 1-D arrays, filled in place of stacked: points (N, 3)."""
+    out = np.empty((len(z), 3))
+    out[:, 0] = (u - k.cx) / k.fx * z
+    out[:, 1] = (v - k.cy) / k.fy * z
+    out[:, 2] = z
+    return out
 
 
 def cross3(a: F64, b: F64) -> F64:

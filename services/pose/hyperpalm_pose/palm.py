@@ -6,7 +6,7 @@ from functools import cache
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64
+from hyperpalm_pose.geometry import F64, deproject
 from hyperpalm_schemas.camera_model import Intrinsics
 
 PALM_OUTLINE = (0, 5, 9, 13, 17)
@@ -146,7 +146,7 @@ def palm_samples(
             ok &= free
             considered -= len(free) - n_free
     pix, z = pix[ok], z[ok]
-    pts = k.deproject(pix[:, 0], pix[:, 1], z)
+    pts = deproject(k, pix[:, 0], pix[:, 1], z)
     return pts, float(len(z) / max(considered, 1)), visible
 
 

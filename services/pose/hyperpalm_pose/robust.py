@@ -27,6 +27,7 @@ from hyperpalm_pose.geometry import (
     frame_from_axes,
     normalize,
     palm_frame,
+    pixel_rays,
     tls_plane,
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
@@ -178,7 +179,7 @@ class RobustEstimator(PoseEstimator):
             return self._palm_unseen(uv, depth_m, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
         palm_uv = uv[_PALM]
-        rays = k.rays(palm_uv)
+        rays = pixel_rays(k, palm_uv)
         surface_hits = rays * (np.dot(c, n) / (rays @ n))[:, None]
         across = cross3(surface_hits[_I] - surface_hits[_P], surface_hits[_M] - surface_hits[_W])
         if np.dot(n, across) < 0:

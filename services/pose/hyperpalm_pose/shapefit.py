@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, kabsch, palm_frame
+from hyperpalm_pose.geometry import F64, kabsch, palm_frame, pixel_rays
 from hyperpalm_pose.palm import patch_depth
 from hyperpalm_schemas.camera_model import Intrinsics
 
@@ -137,7 +137,7 @@ def fit_pose(
     n = len(shape)
     ok = z > 0
     off = SURFACE_M
-    rays = k.rays(uv)
+    rays = pixel_rays(k, uv)
     r, s = r0, 1.0
     a = shape @ r.T
     t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
