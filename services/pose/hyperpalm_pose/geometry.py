@@ -58,8 +58,9 @@ def frame_from_axes(y_dir: F64, normal: F64) -> F64:
     """Right-handed rotation whose z is ``normal`` and whose y is ``y_dir`` made orthogonal."""
     z = normalize(normal)
     y = normalize(y_dir - np.dot(y_dir, z) * z)
-    x = cross3(y, z)
-    return np.stack([x, y, z], axis=1)
+    out = np.empty((3, 3))
+    out[:, 0], out[:, 1], out[:, 2] = cross3(y, z), y, z
+    return out
 
 
 def palm_normal_sign(points: F64) -> F64:
@@ -74,7 +75,7 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
     wrist and four knuckles, its normal on the palm side (``palm_normal_sign``), y towards the
     middle knuckle. Real palms are not flat; the plane is the least-squares one."""
     palm = points[_PALM]
-    centre = palm.mean(axis=0)
+    centre = palm.sum(axis=0) / len(palm)  # palm.mean(axis=0), without its wrapper
     normal = np.linalg.svd(palm - centre)[2][2]
     if np.dot(normal, palm_normal_sign(points)) < 0:
         normal = -normal

@@ -120,7 +120,7 @@ def palm_samples(
     thumb in the image are left out: a curled finger in front of the palm is not palm.
     """
     poly = uv[_OUTLINE, :2]
-    c = poly.mean(axis=0)
+    c = poly.sum(axis=0) / len(poly)
     a = shrink * (poly - c)
     b = a[_NEXT]
     # (N samples, M triangles, 2): c + u a_m + v b_m

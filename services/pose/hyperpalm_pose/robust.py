@@ -483,7 +483,7 @@ def blend(a: F64, b: F64, w: float) -> F64:
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
     """Angle and translation with R(angle) ref + t ≈ q over the kept points."""
     a, b = ref[keep], q[keep]
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    ca, cb = a.sum(axis=0) / len(a), b.sum(axis=0) / len(b)  # the means, without np.mean's wrapper
     a0, b0 = a - ca, b - cb
     s = np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])
     c = np.sum(a0[:, 0] * b0[:, 0] + a0[:, 1] * b0[:, 1])
