@@ -164,5 +164,6 @@ def matrix_to_rotvec(r: F64) -> F64:
 
 def geodesic_deg(a: F64, b: F64) -> float:
     """Angle of the rotation between ``a`` and ``b``, degrees."""
-    c = (np.trace(a.T @ b) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+    c = (float(np.trace(a.T @ b)) - 1.0) / 2.0
+    # math on the scalar: the same value as np.clip/np.arccos/np.degrees, at half the cost
+    return math.degrees(math.acos(min(max(c, -1.0), 1.0)))

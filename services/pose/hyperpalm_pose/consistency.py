@@ -7,6 +7,7 @@ modes service holds instead of following it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +36,7 @@ def world_normal_deg(normal: F64, axes: F64 | None) -> float:
     of the palm shows as about 180°."""
     if axes is None:
         return 0.0
-    return float(np.degrees(np.arccos(np.clip(np.dot(normal, axes[:, 2]), -1.0, 1.0))))
+    return math.degrees(math.acos(min(max(float(np.dot(normal, axes[:, 2])), -1.0), 1.0)))
 
 
 def world_rotation_deg(rotation: F64, axes: F64 | None) -> float:

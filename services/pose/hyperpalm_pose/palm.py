@@ -128,8 +128,9 @@ def palm_samples(
     pix = np.rint(px.reshape(-1, 2))
     considered = len(pix)
     h, w = depth.shape
-    inside = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
-    if not inside.all():
+    lo, hi = pix.min(axis=0), pix.max(axis=0)
+    if not (lo[0] >= 0 and lo[1] >= 0 and hi[0] < w and hi[1] < h):  # some off the image
+        inside = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
         if not inside.any():
             return np.zeros((0, 3)), 0.0, 0.0
         pix = pix[inside]

@@ -508,19 +508,22 @@ def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
     the largest set, then the smallest residual, wins. A greedy worst-first rejection let one
     large jump pull the fit onto it and drop a good landmark instead."""
     m = _SUBSETS_F
-    ca, cb = (m @ ref) / 3.0, (m @ q) / 3.0
-    a0 = ref[None] - ca[:, None]
-    b0 = q[None] - cb[:, None]
-    s = np.sum(m * (a0[..., 0] * b0[..., 1] - a0[..., 1] * b0[..., 0]), axis=1)
-    c = np.sum(m * (a0[..., 0] * b0[..., 0] + a0[..., 1] * b0[..., 1]), axis=1)
-    ang = np.arctan2(s, c)[:, None]
-    fit_x = np.cos(ang) * a0[..., 0] - np.sin(ang) * a0[..., 1] + cb[:, None, 0]
-    fit_y = np.sin(ang) * a0[..., 0] + np.cos(ang) * a0[..., 1] + cb[:, None, 1]
-    res = np.hypot(fit_x - q[None, :, 0], fit_y - q[None, :, 1])
+    # Points as complex numbers: a fit's rotation is the phase of sum(conj(a) b).
+    zr, zq = _as_complex(ref), _as_complex(q)
+    ca, cb = (m @ zr) / 3.0, (m @ zq) / 3.0
+    a0 = zr[None] - ca[:, None]
+    b0 = zq[None] - cb[:, None]
+    turn = np.exp(1j * np.angle(np.sum(m * (a0.conj() * b0), axis=1)))
+    res = np.abs(turn[:, None] * a0 + cb[:, None] - zq[None])
     agree = res <= tol_m
     best = int(np.lexsort((np.sum(res * agree, axis=1), -agree.sum(axis=1)))[0])
     keep = agree[best]
     return keep if keep.sum() >= 3 else np.ones(5, dtype=bool)
+
+
+def _as_complex(p: F64) -> np.ndarray:
+    """(N, 2) points as N complex numbers x + iy (a view, no arithmetic)."""
+    return np.ascontiguousarray(p, dtype=np.float64).view(np.complex128)[:, 0]
 
 
 @register("robust")

@@ -36,12 +36,11 @@ class ShapeFitOptions:
     """What the depth at a landmark may be off by (sensor noise, skin vs joint)."""
     tukey: float = 3.0
     """Residuals beyond this many sd count for nothing (jumps, occluded landmarks)."""
-    iterations: int = 5
-    wide_iterations: int = 2
-    """The first iterations' Tukey width is three times ``tukey`` (the start may be off)."""
-    warm_start: bool = False
-    """Start from the last frame's fit, turned as the world landmarks turned since (else
-    from the world landmarks' own rotation)."""
+    iterations: int = 3
+    wide_iterations: int = 1
+    """The first iterations' Tukey width is three times ``tukey`` (the start may be ~10° off).
+    One wide and two narrow iterations: as accurate as the earlier two and three on the
+    tuning runs (many_hands, 2 × 36 trajectories), for 3/5 of the cost."""
     template_frames: int = 5
     """The track's shape is a running mean over about this many frames: a longer one lags
     the flexing fingers, and a fit to a lagging shape turns with them (15 frames: 2.5° RMSD
@@ -72,8 +71,6 @@ class ShapeTracker:
     def reset(self) -> None:
         self.shape: F64 | None = None
         self.count = 0
-        self._last: tuple[F64, float, F64] | None = None
-        """The last frame's fitted rotation and scale, and its world-to-shape rotation."""
 
     def update(self, world_m: F64) -> F64:
         """Add this frame's world landmarks to the track's shape; returns the world-to-shape
@@ -107,20 +104,14 @@ class ShapeTracker:
         assert self.shape is not None
         if z is None:
             z = patch_depth(depth, uv, 2, near_m, band_m)
-        last, self._last = self._last, None
-        ok = z > 0
-        if ok.sum() < self.o.min_landmarks:
+        if np.count_nonzero(z > 0) < self.o.min_landmarks:
             return None
-        r0, s0 = to_shape.T, 1.0
-        if self.o.warm_start and last is not None:
-            r0, s0 = last[0] @ last[2] @ to_shape.T, last[1]
-        fitted = fit_pose(self.shape, uv, z, k, r0, self.o, s0)
+        fitted = fit_pose(self.shape, uv, z, k, to_shape.T, self.o)
         if fitted is None:
             return None
         r, t, s, inliers = fitted
         if not 0.7 < s < 1.4 or inliers < self.o.min_landmarks:
             return None  # not a hand's size: the fit latched onto something else
-        self._last = (r, s, to_shape)
         centre, axes = palm_frame(self.shape)
         return ShapeFit(s * r @ centre + t, r @ axes, s, inliers)
 
@@ -139,19 +130,19 @@ _DAMP = 1e-6 * np.eye(7)
 
 
 def fit_pose(
-    shape: F64, uv: F64, z: F64, k: Intrinsics, r0: F64, o: ShapeFitOptions, s0: float = 1.0
+    shape: F64, uv: F64, z: F64, k: Intrinsics, r0: F64, o: ShapeFitOptions
 ) -> tuple[F64, F64, float, int] | None:
     """(R, t, s, depth inliers) with s R shape + t the joints: pixels and depth (0 = none) of
     the 21 landmarks, starting from rotation ``r0`` (the world landmarks' own).
 
     Residuals in units of their sd: the pixel (u, v) and the depth of the skin in front of
-    the joint; Tukey weights, wide in the first two iterations (the start may be ~10° off)."""
+    the joint; Tukey weights, wide in the first ``o.wide_iterations`` (the start may be off)."""
     n = len(shape)
     ok = z > 0
     off = SURFACE_M
     rays = pixel_rays(k, uv)
-    r, s = r0, s0
-    a = s * shape @ r.T
+    r, s = r0, 1.0
+    a = shape @ r.T
     t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
     f = np.array([k.fx, k.fy]) / o.pixel_sd_px
     px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
