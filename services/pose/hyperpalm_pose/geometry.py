@@ -34,12 +34,13 @@ def pixel_rays(k: Intrinsics, uv: F64) -> F64:
 
 
 def deproject(k: Intrinsics, u: F64, v: F64, z: F64) -> F64:
-    """``k.deproject(u, v, z)`` for 1-D arrays, filled in place of stacked: points (N, 3)."""
-    out = np.empty((len(z), 3))
-    out[:, 0] = (u - k.cx) / k.fx * z
-    out[:, 1] = (v - k.cy) / k.fy * z
-    out[:, 2] = z
-    return out
+    """``k.deproject(u, v, z)`` for 1-D arrays: points (N, 3), stored coordinate by coordinate
+    (``.T`` is a contiguous (3, N) array, which ``tls_plane`` works on)."""
+    out = np.empty((3, len(z)))
+    out[0] = (u - k.cx) / k.fx * z
+    out[1] = (v - k.cy) / k.fy * z
+    out[2] = z
+    return out.T
 
 
 def cross3(a: F64, b: F64) -> F64:
@@ -106,13 +107,14 @@ def det3(m: F64) -> float:
 def tls_plane(p: F64, w: F64) -> tuple[F64, F64, float, F64]:
     """Weighted total least squares plane: (centroid, unit normal, rms orthogonal residual,
     each point's signed residual)."""
+    q = p.T  # (3, N): contiguous for ``deproject``'s points, where numpy is fastest
     ws = w / w.sum()
-    c = ws @ p
-    d = p - c
-    cov = (d * ws[:, None]).T @ d
+    c = q @ ws
+    d = q - c[:, None]
+    cov = (d * ws) @ d.T
     evals, evecs = np.linalg.eigh(cov)
     n = evecs[:, 0]
-    return c, n, math.sqrt(max(float(evals[0]), 0.0)), d @ n
+    return c, n, math.sqrt(max(float(evals[0]), 0.0)), n @ d
 
 
 def fit_plane_tls(p: F64, w: F64 | None = None) -> tuple[F64, F64, float]:

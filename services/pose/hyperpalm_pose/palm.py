@@ -96,16 +96,18 @@ def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
     a, b = finger_segments(uv)
     ab = b - a
     inv = 1.0 / np.maximum(np.sum(ab * ab, axis=1), 1e-9)
-    # (pixels, segments): offsets from each segment's start, the clamped projection on it.
-    dx = px[:, 0:1] - a[:, 0]
-    dy = px[:, 1:2] - a[:, 1]
-    t = (dx * ab[:, 0] + dy * ab[:, 1]) * inv
+    # (segments, pixels), pixels along the fast axis (a short fast axis costs numpy 3-5x):
+    # offsets from each segment's start, then from the clamped projection on it.
+    ax, ay, abx, aby = a[:, 0:1], a[:, 1:2], ab[:, 0:1], ab[:, 1:2]
+    dx = px[:, 0] - ax
+    dy = px[:, 1] - ay
+    t = (dx * abx + dy * aby) * inv[:, None]
     np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
-    dx -= t * ab[:, 0]
-    dy -= t * ab[:, 1]
+    dx -= t * abx
+    dy -= t * aby
     d2 = dx * dx
     d2 += dy * dy
-    return np.asarray(d2.min(axis=1) > radius_px**2)
+    return np.asarray(d2.min(axis=0) > radius_px**2)
 
 
 def palm_samples(

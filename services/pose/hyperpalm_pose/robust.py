@@ -397,7 +397,7 @@ class RobustEstimator(PoseEstimator):
             return None
         z_ref = median(pts[:, 2])
         # Background rejection: the palm is a thin slab near its median depth.
-        pts = pts[np.abs(pts[:, 2] - z_ref) < o.band_m]
+        pts = pts.T[:, np.abs(pts[:, 2] - z_ref) < o.band_m].T  # keeps deproject's layout
         if len(pts) < 12:
             return None
         if not o.tls:
