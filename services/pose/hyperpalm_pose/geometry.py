@@ -78,7 +78,9 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
     palm = points[_PALM]
     centre = palm.sum(axis=0) / len(palm)  # palm.mean(axis=0), without its wrapper
     normal = np.linalg.svd(palm - centre)[2][2]
-    if np.dot(normal, palm_normal_sign(points)) < 0:
+    across = points[INDEX_MCP] - points[PINKY_MCP]
+    along = points[MIDDLE_MCP] - points[WRIST]
+    if np.dot(normal, cross3(across, along)) < 0:  # palm_normal_sign's side (its scale aside)
         normal = -normal
     return centre, frame_from_axes(points[MIDDLE_MCP] - points[WRIST], normal)
 

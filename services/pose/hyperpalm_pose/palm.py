@@ -130,8 +130,11 @@ def palm_samples(
     pix = np.rint(px.reshape(-1, 2))
     considered = len(pix)
     h, w = depth.shape
-    lo, hi = pix.min(axis=0), pix.max(axis=0)
-    if not (lo[0] >= 0 and lo[1] >= 0 and hi[0] < w and hi[1] < h):  # some off the image
+    # The samples lie in the hull of the triangles' corners: all inside when its box is, with
+    # a pixel to spare for the rounding (else test each).
+    lo = c + np.minimum(a.min(axis=0), 0.0)
+    hi = c + np.maximum(a.max(axis=0), 0.0)
+    if not (lo[0] >= 0 and lo[1] >= 0 and hi[0] <= w - 1 and hi[1] <= h - 1):
         inside = (pix[:, 0] >= 0) & (pix[:, 0] < w) & (pix[:, 1] >= 0) & (pix[:, 1] < h)
         if not inside.any():
             return np.zeros((0, 3)), 0.0, 0.0
@@ -161,5 +164,6 @@ def knuckle_gap(z: F64, rays: F64, c: F64, n: F64) -> float:
     ok = z > 0
     if not ok.any():
         return 0.0
-    on_plane = (np.dot(c, n) / (rays[ok] @ n)) * rays[ok][:, 2]
+    r = rays[ok]
+    on_plane = (np.dot(c, n) / (r @ n)) * r[:, 2]
     return median(np.abs(z[ok] - on_plane))
