@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, palm_frame
+from hyperpalm_pose.geometry import F64, palm_frame, vector_norm
 from hyperpalm_schemas.rotations import geodesic_deg
 
 DRIVE_QUALITY = 0.5
@@ -79,7 +79,7 @@ class MotionGate:
     def _within(self, a: tuple[float, F64, F64], b: tuple[float, F64, F64]) -> bool:
         lim = self.limits
         dt = min(max(b[0] - a[0], 1.0 / 60.0), 0.5)
-        moved = float(np.linalg.norm(b[1] - a[1]))
+        moved = vector_norm(b[1] - a[1])
         turned = geodesic_deg(b[2], a[2])
         return (
             moved <= lim.max_speed_mps * dt + lim.slack_m

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64
+from hyperpalm_pose.geometry import F64, vector_norm
 from hyperpalm_schemas.rotations import matrix_to_quat, quat_to_matrix
 
 
@@ -39,7 +39,7 @@ class OneEuro:
         dx = (x - self.x) / dt
         self.dx = self.dx + _alpha(self.d_cutoff, dt) * (dx - self.dx)
         base = self.min_cutoff if min_cutoff_hz is None else min_cutoff_hz
-        cutoff = base + self.beta * float(np.linalg.norm(self.dx))
+        cutoff = base + self.beta * vector_norm(self.dx)
         self.x = self.x + _alpha(cutoff, dt) * (x - self.x)
         self.t = t_s
         return self.x
@@ -63,4 +63,4 @@ class PoseFilter:
         if self.rot.x is not None and np.dot(q, self.rot.x) < 0:
             q = -q
         qf = self.rot(q, t_s, rot_cutoff_hz)
-        return self.pos(position, t_s), quat_to_matrix(qf / np.linalg.norm(qf))
+        return self.pos(position, t_s), quat_to_matrix(qf / vector_norm(qf))

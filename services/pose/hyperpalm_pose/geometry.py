@@ -50,8 +50,13 @@ def cross3(a: F64, b: F64) -> F64:
     )
 
 
+def vector_norm(v: F64) -> float:
+    """``np.linalg.norm`` of a 1-D vector: its own formula, sqrt(v · v), at a third the cost."""
+    return math.sqrt(float(v @ v))
+
+
 def normalize(v: F64) -> F64:
-    n = math.sqrt(float(v @ v))  # np.linalg.norm's own formula for a vector, at a third the cost
+    n = vector_norm(v)
     return v / n if n > 1e-12 else v
 
 

@@ -29,6 +29,7 @@ from hyperpalm_pose.geometry import (
     palm_frame,
     pixel_rays,
     tls_plane,
+    vector_norm,
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
 from hyperpalm_pose.palm import knuckle_gap, median, palm_samples, patch_depth
@@ -288,7 +289,7 @@ class RobustEstimator(PoseEstimator):
         assert t_last is not None and self.filter.rot.x is not None
         dt = min(max(t_s - t_last, 1.0 / 60.0), 0.5)
         q = self.filter.rot.x
-        last = quat_to_matrix(q / np.linalg.norm(q))
+        last = quat_to_matrix(q / vector_norm(q))
         return geodesic_deg(rotation, last) <= lim.max_turn_dps * dt + lim.slack_deg
 
     def _palm_unseen(

@@ -36,11 +36,12 @@ class ShapeFitOptions:
     """What the depth at a landmark may be off by (sensor noise, skin vs joint)."""
     tukey: float = 3.0
     """Residuals beyond this many sd count for nothing (jumps, occluded landmarks)."""
-    iterations: int = 3
-    wide_iterations: int = 1
+    iterations: int = 5
+    wide_iterations: int = 2
     """The first iterations' Tukey width is three times ``tukey`` (the start may be ~10° off).
-    One wide and two narrow iterations: as accurate as the earlier two and three on the
-    tuning runs (many_hands, 2 × 36 trajectories), for 3/5 of the cost."""
+    Three iterations (one wide) were as accurate on the tuning runs (many_hands, 2 × 36
+    trajectories) at 3/5 of the cost, but not on the held-out hands (2.43 → 2.61°, worst
+    trajectory 3.87 → 5.49°): five stay."""
     template_frames: int = 5
     """The track's shape is a running mean over about this many frames: a longer one lags
     the flexing fingers, and a fit to a lagging shape turns with them (15 frames: 2.5° RMSD
@@ -171,13 +172,14 @@ def fit_pose(
         wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
         ext[:, :3] = a
         ext[:, 5] = a[:, 2] - soff
-        d = ext[:, _D_IDX] * _D_SIGN  # (n, [dX, dY, dZ, d depth], 7)
+        d = np.take(ext, _D_IDX, axis=1) * _D_SIGN  # (n, [dX, dY, dZ, d depth], 7)
         # d(u)/d. = fu/Z (dX - pu dZ), d(v)/d. likewise, each weighted.
         wpc = wp[:, None]
-        jac[:, :2] = (f * iz[:, None] * wpc)[:, :, None] * (d[:, :2] - p[:, :, None] * d[:, 2:3])
-        jac[:, 2] = (sz * wz)[:, None] * d[:, 3]
-        res[:, :2] = ruv * wpc
-        res[:, 2] = rz * wz
+        gp = (f * iz[:, None] * wpc)[:, :, None]
+        np.multiply(gp, d[:, :2] - p[:, :, None] * d[:, 2:3], out=jac[:, :2])
+        np.multiply((sz * wz)[:, None], d[:, 3], out=jac[:, 2])
+        np.multiply(ruv, wpc, out=res[:, :2])
+        np.multiply(rz, wz, out=res[:, 2])
         jt = jm.T
         step = np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv))
         r = _rodrigues(step[:3]) @ r
