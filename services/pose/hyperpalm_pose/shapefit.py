@@ -181,7 +181,7 @@ def fit_pose(
         np.multiply(ruv, wpc, out=res[:, :2])
         np.multiply(rz, wz, out=res[:, 2])
         jt = jm.T
-        step = np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv))
+        step = np.asarray(np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv)), np.float64)
         r = _rodrigues(step[:3]) @ r
         t = t + step[3:6]
         s = s * math.exp(min(max(float(step[6]), -0.3), 0.3))
