@@ -7,11 +7,12 @@ modes service holds instead of following it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from hyperpalm_pose.geometry import F64, palm_frame
+from hyperpalm_pose.geometry import F64, palm_frame, vector_norm
 from hyperpalm_schemas.rotations import geodesic_deg
 
 DRIVE_QUALITY = 0.5
@@ -20,22 +21,30 @@ UNTRUSTED_QUALITY = 0.3
 """The quality an untrusted frame gets at most."""
 
 
-def world_normal_deg(normal: F64, world_m: F64 | None) -> float:
-    """Angle between a palm normal and the world landmarks' own palm normal; 0 without them.
+def world_axes(world_m: F64 | None) -> F64 | None:
+    """The world landmarks' own palm frame (hand axes as columns); None without them."""
+    if world_m is None or not np.isfinite(world_m).all():
+        return None
+    return palm_frame(np.asarray(world_m, dtype=np.float64))[1]
+
+
+def world_normal_deg(normal: F64, axes: F64 | None) -> float:
+    """Angle between a palm normal and the world landmarks' own palm normal (``axes`` from
+    ``world_axes``); 0 without them.
 
     Both follow the same palm-side rule (``palm_normal_sign``), so a normal on the wrong side
     of the palm shows as about 180°."""
-    if world_m is None or not np.isfinite(world_m).all():
+    if axes is None:
         return 0.0
-    own = palm_frame(np.asarray(world_m, dtype=np.float64))[1][:, 2]
-    return float(np.degrees(np.arccos(np.clip(np.dot(normal, own), -1.0, 1.0))))
+    return math.degrees(math.acos(min(max(float(np.dot(normal, axes[:, 2])), -1.0), 1.0)))
 
 
-def world_rotation_deg(rotation: F64, world_m: F64 | None) -> float:
-    """Angle between a hand rotation and the world landmarks' own palm frame; 0 without them."""
-    if world_m is None or not np.isfinite(world_m).all():
+def world_rotation_deg(rotation: F64, axes: F64 | None) -> float:
+    """Angle between a hand rotation and the world landmarks' own palm frame (``axes`` from
+    ``world_axes``); 0 without them."""
+    if axes is None:
         return 0.0
-    return geodesic_deg(rotation, palm_frame(np.asarray(world_m, dtype=np.float64))[1])
+    return geodesic_deg(rotation, axes)
 
 
 @dataclass(frozen=True)
@@ -70,7 +79,7 @@ class MotionGate:
     def _within(self, a: tuple[float, F64, F64], b: tuple[float, F64, F64]) -> bool:
         lim = self.limits
         dt = min(max(b[0] - a[0], 1.0 / 60.0), 0.5)
-        moved = float(np.linalg.norm(b[1] - a[1]))
+        moved = vector_norm(b[1] - a[1])
         turned = geodesic_deg(b[2], a[2])
         return (
             moved <= lim.max_speed_mps * dt + lim.slack_m

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, replace
 from itertools import combinations
@@ -12,6 +13,7 @@ import numpy as np
 from hyperpalm_pose.consistency import (
     UNTRUSTED_QUALITY,
     MotionGate,
+    world_axes,
     world_normal_deg,
     world_rotation_deg,
 )
@@ -21,13 +23,16 @@ from hyperpalm_pose.geometry import (
     F64,
     PALM,
     cross3,
-    fit_plane_tls,
+    det3,
     frame_from_axes,
     normalize,
     palm_frame,
+    pixel_rays,
+    tls_plane,
+    vector_norm,
 )
 from hyperpalm_pose.nodepth import estimate_without_depth
-from hyperpalm_pose.palm import knuckle_gap, palm_samples, patch_depth
+from hyperpalm_pose.palm import knuckle_gap, median, palm_samples, patch_depth
 from hyperpalm_pose.registry import register
 from hyperpalm_pose.shapefit import ShapeFit, ShapeTracker
 from hyperpalm_pose.windows import sample_windows
@@ -42,6 +47,8 @@ from hyperpalm_schemas.rotations import (
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
+_PALM = np.array(PALM)
+_EX, _EY = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -172,8 +179,8 @@ class RobustEstimator(PoseEstimator):
         if plane is None:
             return self._palm_unseen(uv, depth_m, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
-        palm_uv = uv[list(PALM)]
-        rays = k.rays(palm_uv)
+        palm_uv = uv[_PALM]
+        rays = pixel_rays(k, palm_uv)
         surface_hits = rays * (np.dot(c, n) / (rays @ n))[:, None]
         across = cross3(surface_hits[_I] - surface_hits[_P], surface_hits[_M] - surface_hits[_W])
         if np.dot(n, across) < 0:
@@ -195,12 +202,15 @@ class RobustEstimator(PoseEstimator):
             rotation = frame_from_axes(pts[_M] - pts[_W], n)
             position = pts.mean(axis=0)
         inliers = int(keep.sum())
-        fit = self._shape_fit(uv, world_m, depth_m, k, z_ref)
+        # The depth at each landmark, near the palm's: for the shape fit and the knuckle gap.
+        z_lm = patch_depth(depth_m, uv, 2, z_ref, o.band_m)
+        fit = self._shape_fit(uv, world_m, depth_m, k, z_ref, z_lm)
         # Agreement with the landmarks' own geometry: the world landmarks' palm normal, and the
         # depth at the palm landmarks themselves against the fitted skin plane.
-        world_deg = world_normal_deg(n, world_m)
-        gap_mm = 1000 * knuckle_gap(depth_m, palm_uv[keep], rays[keep], c, n, z_ref, o.band_m)
-        turn_deg = world_rotation_deg(rotation, world_m)
+        axes = world_axes(world_m)
+        world_deg = world_normal_deg(n, axes)
+        gap_mm = 1000 * knuckle_gap(z_lm[_PALM][keep], rays[keep], c, n)
+        turn_deg = world_rotation_deg(rotation, axes)
         # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
         plausible = (
             world_deg <= o.max_world_deg
@@ -232,8 +242,8 @@ class RobustEstimator(PoseEstimator):
             self._trusted = (position, rotation)
         else:
             position, rotation = self._untrusted_pose(fit, t_s, position, rotation)
-        quality = valid_frac * float(np.exp(-rms / 0.006)) * (0.6 + 0.4 * inliers / 5)
-        quality = float(np.clip(quality, 0.35, 1.0))
+        quality = valid_frac * math.exp(-rms / 0.006) * (0.6 + 0.4 * inliers / 5)
+        quality = min(max(quality, 0.35), 1.0)
         if not trusted:
             quality = min(quality, UNTRUSTED_QUALITY)
         details = {
@@ -279,7 +289,7 @@ class RobustEstimator(PoseEstimator):
         assert t_last is not None and self.filter.rot.x is not None
         dt = min(max(t_s - t_last, 1.0 / 60.0), 0.5)
         q = self.filter.rot.x
-        last = quat_to_matrix(q / np.linalg.norm(q))
+        last = quat_to_matrix(q / vector_norm(q))
         return geodesic_deg(rotation, last) <= lim.max_turn_dps * dt + lim.slack_deg
 
     def _palm_unseen(
@@ -306,12 +316,19 @@ class RobustEstimator(PoseEstimator):
         return replace(res, quality=min(res.quality, UNTRUSTED_QUALITY), note=note)
 
     def _shape_fit(
-        self, uv: F64, world_m: F64 | None, depth: np.ndarray, k: Intrinsics, z_ref: float
+        self,
+        uv: F64,
+        world_m: F64 | None,
+        depth: np.ndarray,
+        k: Intrinsics,
+        z_ref: float,
+        z_lm: F64 | None = None,
     ) -> ShapeFit | None:
+        """``z_lm``: the landmarks' depth near ``z_ref``, when already sampled."""
         if world_m is None or not np.isfinite(world_m).all():
             return None
         return self.shape.fit(
-            uv, np.asarray(world_m, dtype=np.float64), depth, k, z_ref, self.o.band_m
+            uv, np.asarray(world_m, dtype=np.float64), depth, k, z_ref, self.o.band_m, z_lm
         )
 
     def _bias(self) -> F64:
@@ -325,7 +342,7 @@ class RobustEstimator(PoseEstimator):
         o = self.o
         width = o.shape_agree_deg
         if self._disagree:
-            width = max(width, o.shape_agree_median * float(np.median(self._disagree)))
+            width = max(width, o.shape_agree_median * _median_of(self._disagree))
         self._disagree.append(shape_deg)
         return max(1.0 - (shape_deg / width) ** 2, 0.0) ** 2
 
@@ -379,9 +396,9 @@ class RobustEstimator(PoseEstimator):
             valid_frac, self._visible = float(ok.mean()), 1.0
         if len(pts) < 12:
             return None
-        z_ref = float(np.median(pts[:, 2]))
+        z_ref = median(pts[:, 2])
         # Background rejection: the palm is a thin slab near its median depth.
-        pts = pts[np.abs(pts[:, 2] - z_ref) < o.band_m]
+        pts = pts.T[:, np.abs(pts[:, 2] - z_ref) < o.band_m].T  # keeps deproject's layout
         if len(pts) < 12:
             return None
         if not o.tls:
@@ -390,15 +407,13 @@ class RobustEstimator(PoseEstimator):
             n = normalize(np.array([coef[0], coef[1], -1.0]))
             c = pts.mean(axis=0)
             return c, n, float(np.std((pts - c) @ n)), valid_frac, z_ref
-        w = np.ones(len(pts))
-        c, n, rms = fit_plane_tls(pts, w)
+        c, n, rms, r = tls_plane(pts, np.ones(len(pts)))
         for _ in range(2):
-            r = (pts - c) @ n
-            scale = max(4.685 * 1.4826 * float(np.median(np.abs(r))), 0.003)
-            w = np.clip(1 - (r / scale) ** 2, 0, None) ** 2  # Tukey biweight
+            scale = max(4.685 * 1.4826 * median(np.abs(r)), 0.003)
+            w = np.maximum(1 - (r / scale) ** 2, 0.0) ** 2  # Tukey biweight
             if w.sum() < 6:
                 break
-            c, n, rms = fit_plane_tls(pts, w)
+            c, n, rms, r = tls_plane(pts, w)
         return c, n, rms, valid_frac, z_ref
 
     def _rigid_fit(self, pts: F64, n: F64, world_m: F64 | None) -> tuple[F64, F64, np.ndarray, F64]:
@@ -417,20 +432,20 @@ class RobustEstimator(PoseEstimator):
                 size = np.sum(np.linalg.norm(seen, axis=1)) / np.sum(np.linalg.norm(own, axis=1))
                 self.reference = own * size
                 self.ref_count = o.world_weight
-        e1 = normalize(cross3(np.array([0.0, 1.0, 0.0]), n))
-        if np.linalg.norm(e1) < 0.5:
-            e1 = normalize(cross3(np.array([1.0, 0.0, 0.0]), n))
+        e1 = normalize(cross3(_EY, n))
+        if float(e1 @ e1) < 0.25:
+            e1 = normalize(cross3(_EX, n))
         e2 = cross3(n, e1)
-        q = np.column_stack([pts @ e1, pts @ e2])
+        q = pts @ np.column_stack([e1, e2])
         keep = np.ones(5, dtype=bool)
         if o.reject_outliers:
             keep = consensus(self.reference, q, o.outlier_m)
         ang, t = procrustes_2d(self.reference, q, keep)
-        x = np.cos(ang) * e1 + np.sin(ang) * e2
+        x = math.cos(ang) * e1 + math.sin(ang) * e2
         y = cross3(n, x)
         rotation = np.column_stack([x, y, n])
-        surface = t[0] * e1 + t[1] * e2 + np.dot(pts.mean(axis=0), n) * n
-        local = np.column_stack([(pts - surface) @ x, (pts - surface) @ y])
+        surface = t[0] * e1 + t[1] * e2 + np.dot(pts.sum(axis=0) / len(pts), n) * n
+        local = (pts - surface) @ rotation[:, :2]
         return rotation, surface, keep, local
 
     def _learn(self, local: F64, keep: np.ndarray) -> None:
@@ -449,8 +464,16 @@ class RobustEstimator(PoseEstimator):
 
 def _nearest_rotation(m: F64) -> F64:
     u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    return np.asarray(u @ np.diag([1.0, 1.0, d]) @ vt)
+    if det3(u @ vt) < 0:
+        u = u * np.array([1.0, 1.0, -1.0])
+    return np.asarray(u @ vt)
+
+
+def _median_of(values: deque[float]) -> float:
+    """``np.median`` of a few floats, without building an array."""
+    v = sorted(values)
+    h = len(v) // 2
+    return v[h] if len(v) % 2 else (v[h - 1] + v[h]) / 2
 
 
 def blend(a: F64, b: F64, w: float) -> F64:
@@ -461,12 +484,13 @@ def blend(a: F64, b: F64, w: float) -> F64:
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
     """Angle and translation with R(angle) ref + t ≈ q over the kept points."""
     a, b = ref[keep], q[keep]
-    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    ca, cb = a.sum(axis=0) / len(a), b.sum(axis=0) / len(b)  # the means, without np.mean's wrapper
     a0, b0 = a - ca, b - cb
     s = np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])
     c = np.sum(a0[:, 0] * b0[:, 0] + a0[:, 1] * b0[:, 1])
-    ang = float(np.arctan2(s, c))
-    return ang, cb - planar_rotation(ang) @ ca
+    ang = math.atan2(float(s), float(c))
+    co, si = math.cos(ang), math.sin(ang)
+    return ang, cb - np.array([co * ca[0] - si * ca[1], si * ca[0] + co * ca[1]])
 
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
@@ -475,6 +499,7 @@ def apply_2d(ref: F64, ang: float, t: F64) -> F64:
 
 SUBSETS = np.array([[i not in drop for i in range(5)] for drop in combinations(range(5), 2)])
 """Every three of the five palm landmarks (10 × 5 masks): a jump of up to two cannot steer all."""
+_SUBSETS_F = SUBSETS.astype(np.float64)
 
 
 def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
@@ -483,20 +508,23 @@ def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
     Each three-landmark fit (all ten at once) votes with the landmarks within ``tol_m`` of it;
     the largest set, then the smallest residual, wins. A greedy worst-first rejection let one
     large jump pull the fit onto it and drop a good landmark instead."""
-    m = SUBSETS.astype(np.float64)
-    ca, cb = (m @ ref) / 3.0, (m @ q) / 3.0
-    a0 = ref[None] - ca[:, None]
-    b0 = q[None] - cb[:, None]
-    s = np.sum(m * (a0[..., 0] * b0[..., 1] - a0[..., 1] * b0[..., 0]), axis=1)
-    c = np.sum(m * (a0[..., 0] * b0[..., 0] + a0[..., 1] * b0[..., 1]), axis=1)
-    ang = np.arctan2(s, c)[:, None]
-    fit_x = np.cos(ang) * a0[..., 0] - np.sin(ang) * a0[..., 1] + cb[:, None, 0]
-    fit_y = np.sin(ang) * a0[..., 0] + np.cos(ang) * a0[..., 1] + cb[:, None, 1]
-    res = np.hypot(fit_x - q[None, :, 0], fit_y - q[None, :, 1])
+    m = _SUBSETS_F
+    # Points as complex numbers: a fit's rotation is the phase of sum(conj(a) b).
+    zr, zq = _as_complex(ref), _as_complex(q)
+    ca, cb = (m @ zr) / 3.0, (m @ zq) / 3.0
+    a0 = zr[None] - ca[:, None]
+    b0 = zq[None] - cb[:, None]
+    turn = np.exp(1j * np.angle(np.sum(m * (a0.conj() * b0), axis=1)))
+    res = np.abs(turn[:, None] * a0 + cb[:, None] - zq[None])
     agree = res <= tol_m
     best = int(np.lexsort((np.sum(res * agree, axis=1), -agree.sum(axis=1)))[0])
     keep = agree[best]
     return keep if keep.sum() >= 3 else np.ones(5, dtype=bool)
+
+
+def _as_complex(p: F64) -> np.ndarray:
+    """(N, 2) points as N complex numbers x + iy (a view, no arithmetic)."""
+    return np.ascontiguousarray(p, dtype=np.float64).view(np.complex128)[:, 0]
 
 
 @register("robust")
