@@ -114,7 +114,8 @@ class Clutch:
         why = frame_problem(frame, now_ns, self.s)
         active = self.state.phase is ModePhase.ACTIVE
         latched, p = self._latched_hand, frame.pose
-        if active and why is None and latched and p and continues(latched, p):
+        detail = continues(latched, p) if active and why is None and latched and p else ""
+        if detail:
             why = Trigger.LOW_QUALITY  # not the hand's motion: hold, then stop
         if why is Trigger.STALE:
             # Old input never drives, arms or engages; an old Close may still stop.
@@ -130,8 +131,9 @@ class Clutch:
             if why is None:
                 self.watchdog.ok(now_ns)
                 self._drive = frame.pose
-            else:
-                self.watchdog.bad(why)
+            else:  # the stop, if it lasts, names what the latest such frame showed
+                shown = detail or pose_problem(frame, why, self.s)
+                self.watchdog.bad(why, "" if shown == str(why) else shown)
         trigger = self.debounce.push(g.label)
         edge = trigger is not None and trigger != self._prev_trigger
         self._prev_trigger = trigger
@@ -156,7 +158,8 @@ class Clutch:
             if unsafe:
                 return self._apply(step(self.state, Trigger.UNSAFE, why=unsafe), now_ns, None)
             if expired is not None:
-                return self._apply(step(self.state, expired), now_ns, None)
+                why = f"{expired} too long ({self.watchdog.detail})" if self.watchdog.detail else ""
+                return self._apply(step(self.state, expired, why=why[:200]), now_ns, None)
             return self._command(now_ns, dt)
         if (
             self.state.phase is ModePhase.ARMED

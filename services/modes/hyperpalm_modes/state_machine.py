@@ -153,14 +153,16 @@ class Watchdog:
         self.timeouts_ns = {t: int(v * 1e9) for t, v in timeouts_s.items()}
         self.since_ns = 0
         self.problem: Trigger | None = None
+        self.detail = ""
+        """What the latest unfit frame showed, for the stop's reason (e.g. the pose's note)."""
 
     def ok(self, now_ns: int) -> None:
         """A frame fit to drive arrived."""
-        self.since_ns, self.problem = now_ns, None
+        self.since_ns, self.problem, self.detail = now_ns, None, ""
 
-    def bad(self, problem: Trigger) -> None:
+    def bad(self, problem: Trigger, detail: str = "") -> None:
         """The latest frame cannot drive; the clock keeps running from the last good one."""
-        self.problem = problem
+        self.problem, self.detail = problem, detail
 
     def expired(self, now_ns: int) -> Trigger | None:
         # With no frames at all the last problem stands, or none: missing input counts as stale.

@@ -65,3 +65,6 @@ def test_a_pose_that_is_not_the_latched_track_never_drives(change: dict[str, obj
     assert all(c.vx_mps <= driving + 1e-9 for c in cmds)
     assert cmds[-1].stop and cmds[-1].vx_mps == 0.0
     assert rig.phase is ModePhase.ARMED
+    # The stop says why, so a stop in a live run can be traced to the pose's side.
+    expect = "the pose restarted" if "track" in change else "the pose lost its depth"
+    assert expect in rig.states()[-1].reason

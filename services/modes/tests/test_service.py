@@ -131,6 +131,8 @@ def test_a_dropout_longer_than_its_timeout_stops(
     assert vx[-2] <= rig.settings.vx_max - 0.1
     assert reason in rig.states()[-1].reason
     assert rig.now - start >= limit_ns - TICK_NS
+    if reason == "low_quality":  # and what the pose showed
+        assert "pose quality 0.20 < " in rig.states()[-1].reason
 
 
 def test_a_short_dropout_holds_then_resumes_without_stopping() -> None:
