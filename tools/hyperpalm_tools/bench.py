@@ -197,6 +197,7 @@ def summarise(
         "backlog": back,
         "queue_depth": br.queue_depths(rec),
         "slowest_frames": br.slowest_frames(lat),
+        "engagements": br.engagements(rec),
         "loop_jitter": jitter,
         "mediapipe_share": share,
         "goals": goals,

@@ -43,12 +43,23 @@ class HealthSample:
     detail: str
 
 
+@dataclass(frozen=True)
+class ModeChange:
+    """One transition of the modes state machine (a ModeState with a new ``transitions``)."""
+
+    recv_ns: int
+    phase: str
+    reason: str
+
+
 @dataclass
 class Recording:
-    """Everything heard, per topic name (``keys.X.name``) and per service for health."""
+    """Everything heard, per topic name (``keys.X.name``) and per service for health, and the
+    modes state machine's transitions."""
 
     seen: dict[str, list[Seen]] = field(default_factory=lambda: defaultdict(list))
     health: dict[str, list[HealthSample]] = field(default_factory=lambda: defaultdict(list))
+    mode_changes: list[ModeChange] = field(default_factory=list)
     undecodable: int = 0
 
 
@@ -67,6 +78,7 @@ class Collector:
         self._lock = threading.Lock()
         self._topics: dict[str, str | None] = {}
         self._heard: set[str] = set()
+        self._transitions = -1
         for topic in keys.TOPICS:
             if topic.name not in UNHEARD:
                 bus.subscribe_raw(topic.pattern(bus.robot), self._on_raw)
@@ -121,6 +133,8 @@ class Collector:
                     )
                 )
                 return
+            if name == keys.MODE_STATE.name:
+                self._mode_state(rec, recv_ns, body)
             rec.seen[name].append(
                 Seen(
                     recv_ns=recv_ns,
@@ -131,6 +145,14 @@ class Collector:
                     processing_ms=float(body.get("processing_ms", 0.0)),
                 )
             )
+
+    def _mode_state(self, rec: Recording, recv_ns: int, body: dict[str, Any]) -> None:
+        """Keep a transition once (ModeState repeats periodically between them)."""
+        transitions = int(body.get("transitions", 0))
+        if transitions != self._transitions:
+            self._transitions = transitions
+            phase, reason = str(body.get("phase", "")), str(body.get("reason", ""))
+            rec.mode_changes.append(ModeChange(recv_ns, phase, reason))
 
     def heard(self) -> set[str]:
         """Topic names heard at least once (recording or not)."""

@@ -64,6 +64,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
         ),
         *_queues(report),
         *_slowest(report),
+        *_engagements(report),
         (
             "MediaPipe",
             f"mean {_f(share['mediapipe_mean_ms'])} ms = {_f(share['of_frame_interval_pct'], 0)} % "
@@ -165,6 +166,20 @@ def _slowest(report: dict[str, Any]) -> list[tuple[str, str]]:
             f"{line(slow)}; in the {mid['n']} median frames: {line(mid)}",
         )
     ]
+
+
+def _engagements(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """How the engagements ended (older reports have none)."""
+    eng = report.get("engagements")
+    if eng is None:
+        return []
+    stops = "; ".join(
+        f"{s['count']} × {s['example']!r} after "
+        + ", ".join(f"{t:.1f}" for t in s["drove_s"])
+        + " s"
+        for s in eng["stops"].values()
+    )
+    return [("engagements", f"{eng['engaged']} engaged; stops: {stops or 'none'}")]
 
 
 def _budget(report: dict[str, Any]) -> list[tuple[str, str]]:

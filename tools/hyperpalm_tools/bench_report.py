@@ -298,6 +298,25 @@ def frames(rec: Recording) -> dict[str, Any]:
     }
 
 
+def engagements(rec: Recording) -> dict[str, Any]:
+    """How the run's engagements ended: how many Opens engaged, and each stop's reason with its
+    count (the reason up to its first " (", so stops that differ only in a measured value are
+    counted together; one full reason of each is kept), with how long each engagement drove."""
+    engaged = 0
+    stops: dict[str, dict[str, Any]] = {}
+    since_ns = 0
+    for change in rec.mode_changes:
+        if change.phase == "active":
+            engaged, since_ns = engaged + 1, change.recv_ns
+        elif since_ns:
+            kind = change.reason.split(" (", 1)[0]
+            entry = stops.setdefault(kind, {"count": 0, "example": change.reason, "drove_s": []})
+            entry["count"] += 1
+            entry["drove_s"].append((change.recv_ns - since_ns) / 1e9)
+            since_ns = 0
+    return {"engaged": engaged, "stops": stops}
+
+
 HOPS: tuple[tuple[str, str, str], ...] = (
     ("camera → gesture", keys.COLOR.name, keys.LANDMARKS.name),
     ("landmarks → gesture", keys.LANDMARKS.name, keys.GESTURE.name),

@@ -357,3 +357,45 @@ def test_frames_csv_has_one_row_per_capture_with_every_stage(tmp_path: Path) -> 
     assert float(rows[0]["all but MediaPipe"]) == pytest.approx(9.0)
     assert rows[9]["landmarks (MediaPipe)"] == "" and rows[9]["camera → bus"] != ""
     assert int(rows[1]["capture_stamp_ns"]) - int(rows[0]["capture_stamp_ns"]) == 33 * MS
+
+
+def test_engagements_count_each_transition_once_and_group_stops_by_reason() -> None:
+    from hyperpalm_schemas import ModeState
+    from hyperpalm_schemas.control import ControlMode, GestureLabel, ModePhase
+    from hyperpalm_tools.bench_report import engagements
+
+    bus = MemoryBus()
+    col = Collector(bus)
+    col.start()
+    script = [  # (phase, reason, transitions); repeats of one state come periodically
+        (ModePhase.ARMED, "One: linear armed", 1),
+        (ModePhase.ACTIVE, "Open: linear engaged", 2),
+        (ModePhase.ACTIVE, "Open: linear engaged", 2),
+        (ModePhase.ARMED, "Close: stopped", 3),
+        (ModePhase.ACTIVE, "Open: linear engaged", 4),
+        (ModePhase.ARMED, "stopped: low_quality too long (pose quality 0.20 < 0.50)", 5),
+        (ModePhase.ARMED, "stopped: low_quality too long (pose quality 0.20 < 0.50)", 5),
+        (ModePhase.ACTIVE, "Open: linear engaged", 6),
+        (ModePhase.ARMED, "stopped: low_quality too long (pose quality 0.31 < 0.50)", 7),
+    ]
+    for seq, (phase, reason, transitions) in enumerate(script, 1):
+        msg = ModeState(
+            header=Header.make("modes", seq),
+            mode=ControlMode.LINEAR,
+            phase=phase,
+            active=phase is ModePhase.ACTIVE,
+            last_gesture=GestureLabel.NONE,
+            reason=reason,
+            transitions=transitions,
+        )
+        bus.put_raw(_key(msg), _encode(msg))
+    out = engagements(col.stop())
+    assert out["engaged"] == 3
+    low = out["stops"]["stopped: low_quality too long"]
+    assert low["count"] == 2 and len(low["drove_s"]) == 2
+    assert low["example"].startswith("stopped: low_quality too long (pose quality 0.20")
+    assert out["stops"]["Close: stopped"]["count"] == 1
+    rec = scripted()
+    report = summarise(rec, 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9, 30.0, {}) | _machine()
+    text = render_text(report | {"engagements": out})
+    assert "3 engaged; stops: 1 × 'Close: stopped'" in text
