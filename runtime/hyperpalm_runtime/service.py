@@ -36,8 +36,9 @@ from hyperpalm_schemas import Header, Health, HealthStatus, keys
 
 log = logging.getLogger("hyperpalm.service")
 EARLY_TICK_S = 0.001
-"""A tick_on_input service skips an early tick this close (plus a recent tick's cost) to the
-next scheduled one, so an input tick never makes the scheduled tick late."""
+"""An input this close (plus a recent tick's cost) to a tick_on_input service's next scheduled
+tick brings that tick forward instead of adding one, so an input tick never makes the scheduled
+tick late, and the input never waits for it."""
 TICK_COST_WINDOW = 64
 TICK_COST_QUANTILE = 0.9
 """A recent tick's cost: this quantile of the latest TICK_COST_WINDOW ticks' durations."""
@@ -181,7 +182,8 @@ class ServiceRunner:
         return ticks[int(TICK_COST_QUANTILE * (len(ticks) - 1))] if ticks else 0.0
 
     def _wait_until(self, deadline: float) -> None:
-        """Sleep to ``deadline``; a tick_on_input service ticks early on each input meanwhile."""
+        """Sleep to ``deadline``; a tick_on_input service ticks early on each input meanwhile,
+        and an input right before the deadline brings the scheduled tick forward to it."""
         svc, wake = self.service, self.service.bus.wake
         while not self.stop_event.is_set():
             remaining = deadline - time.monotonic()
@@ -191,14 +193,11 @@ class ServiceRunner:
                 self.stop_event.wait(remaining)
             elif wake.wait(remaining):
                 wake.clear()
-                # Right before the deadline the scheduled tick serves the input anyway.
-                margin = EARLY_TICK_S + self.tick_cost_s()
-                if (
-                    not self.stop_event.is_set()
-                    and deadline - time.monotonic() > margin
-                    and svc.wants_early_tick()
-                ):
-                    self._tick()
+                if self.stop_event.is_set() or not svc.wants_early_tick():
+                    continue
+                if deadline - time.monotonic() <= EARLY_TICK_S + self.tick_cost_s():
+                    return  # an extra tick now could make the scheduled one late: run it now
+                self._tick()
 
     def run(self) -> None:
         svc, bus = self.service, self.service.bus
@@ -220,7 +219,7 @@ class ServiceRunner:
                     self._wait_until(deadline)
                     if self.stop_event.is_set():
                         break
-                    svc.stats.record(time.monotonic() - deadline)
+                    svc.stats.record(max(0.0, time.monotonic() - deadline))  # early: on time
                 else:
                     bus.wake.wait(min(svc.idle_period_s, max(0.0, next_health - now)))
                     bus.wake.clear()

@@ -131,6 +131,20 @@ def test_an_input_the_service_declines_waits_for_the_scheduled_tick() -> None:
     assert svc.stats.ticks == 0
 
 
+def test_an_input_right_before_the_scheduled_tick_brings_that_tick_forward(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from hyperpalm_runtime import service
+
+    monkeypatch.setattr(service, "EARLY_TICK_S", 1000.0)  # every input is "right before" it
+    svc = Slow(MemoryBus())
+    with running(svc) as bus:
+        bus.publish(keys.ESTOP, EStop(header=svc.header(), reason="now"))
+        assert wait_for(lambda: svc.seen == ["now"], timeout_s=10), "it must not wait 100 s"
+    assert svc.stats.ticks == 1, "the scheduled tick itself, brought forward: no extra tick"
+    assert svc.stats.jitter_ms(99.0) == 0.0, "a tick brought forward is not a late one"
+
+
 class Hiccup(Service):
     """Ticks take no time, except those told to sleep."""
 
