@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from hyperpalm_pose import lapack
 from hyperpalm_schemas.camera_model import Intrinsics
 
 F64 = NDArray[np.float64]
@@ -82,7 +83,7 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
     middle knuckle. Real palms are not flat; the plane is the least-squares one."""
     palm = points[_PALM]
     centre = palm.sum(axis=0) / len(palm)  # palm.mean(axis=0), without its wrapper
-    normal = np.linalg.svd(palm - centre)[2][2]
+    normal = lapack.svd(palm - centre)[2][2]
     across = points[INDEX_MCP] - points[PINKY_MCP]
     along = points[MIDDLE_MCP] - points[WRIST]
     if np.dot(normal, cross3(across, along)) < 0:  # palm_normal_sign's side (its scale aside)
@@ -95,7 +96,7 @@ def kabsch(src: F64, dst: F64, w: F64 | None = None) -> tuple[F64, F64]:
     ws = np.full(len(src), 1.0 / len(src)) if w is None else w / w.sum()
     cs, cd = ws @ src, ws @ dst
     h = (src - cs).T @ ((dst - cd) * ws[:, None])
-    u, _, vt = np.linalg.svd(h)
+    u, _, vt = lapack.svd(h)
     r = vt.T @ u.T
     if det3(r) < 0:  # a reflection: flip the least certain axis
         r = (vt.T * _FLIP_Z) @ u.T
@@ -119,7 +120,7 @@ def tls_plane(p: F64, w: F64) -> tuple[F64, F64, float, F64]:
     c = q @ ws
     d = q - c[:, None]
     cov = (d * ws) @ d.T
-    evals, evecs = np.linalg.eigh(cov)
+    evals, evecs = lapack.eigh(cov)
     n = evecs[:, 0]
     return c, n, math.sqrt(max(float(evals[0]), 0.0)), n @ d
 

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from hyperpalm_pose import lapack
 from hyperpalm_pose.consistency import (
     UNTRUSTED_QUALITY,
     MotionGate,
@@ -463,7 +464,7 @@ class RobustEstimator(PoseEstimator):
 
 
 def _nearest_rotation(m: F64) -> F64:
-    u, _, vt = np.linalg.svd(m)
+    u, _, vt = lapack.svd(m)
     if det3(u @ vt) < 0:
         u = u * np.array([1.0, 1.0, -1.0])
     return np.asarray(u @ vt)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperpalm_pose import lapack
 from hyperpalm_pose.geometry import F64, kabsch, palm_frame, pixel_rays
 from hyperpalm_pose.palm import patch_depth
 from hyperpalm_schemas.camera_model import Intrinsics
@@ -181,7 +182,7 @@ def fit_pose(
         np.multiply(ruv, wpc, out=res[:, :2])
         np.multiply(rz, wz, out=res[:, 2])
         jt = jm.T
-        step = np.asarray(np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv)), np.float64)
+        step = lapack.solve(jt @ jm + _DAMP, -(jt @ rv))
         r = _rodrigues(step[:3]) @ r
         t = t + step[3:6]
         s = s * math.exp(min(max(float(step[6]), -0.3), 0.3))
