@@ -128,6 +128,27 @@ _D_IDX = np.array(
 )
 _D_SIGN = np.ones((4, 7))
 _D_SIGN[0, 2] = _D_SIGN[1, 0] = _D_SIGN[2, 1] = _D_SIGN[3, 1] = -1.0
+
+
+def _derivative_map() -> F64:
+    """The rows a joint adds to the Jacobian (before their weights): dX - pu dZ, dY - pv dZ
+    and d(depth), as one product of the joint's (a0, a1, a2, 1, pu (a0, a1, a2, 1),
+    pv (a0, a1, a2, 1), a2 - s off) with this (13, 21) matrix of 0 and ±1. Each entry sums at
+    most two terms, so the product has the same bits as the terms taken one by one."""
+    col = {0: 0, 1: 1, 2: 2, 3: 3, 5: 12}  # a gather index's column (4, the zero, has none)
+    m = np.zeros((13, 3, 7))
+    for j in range(7):
+        for row in range(2):
+            if _D_IDX[row, j] in col:
+                m[col[_D_IDX[row, j]], row, j] += _D_SIGN[row, j]
+            if _D_IDX[2, j] in col:  # - p dZ, from the row's p block (dZ never takes a2 - s off)
+                m[4 + 4 * row + col[_D_IDX[2, j]], row, j] -= _D_SIGN[2, j]
+        if _D_IDX[3, j] in col:
+            m[col[_D_IDX[3, j]], 2, j] += _D_SIGN[3, j]
+    return m.reshape(13, 21)
+
+
+_D_MAP = _derivative_map()
 _DAMP = 1e-6 * np.eye(7)
 
 
@@ -150,8 +171,10 @@ def fit_pose(
     px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
     sz = 1.0 / o.depth_sd_m
     okf = ok.astype(np.float64)
-    ext = np.zeros((n, 6))
+    ext = np.empty((n, 13))  # (a0, a1, a2, 1, pu (a0, a1, a2, 1), pv (a0, a1, a2, 1), a2 - s off)
     ext[:, 3] = 1.0
+    ext_p = ext[:, 4:12].reshape(n, 2, 4)  # a view
+    w3 = np.empty((n, 3, 1))  # each row's weight: fu / Z, fv / Z (by the pixel's), depth's
     jac = np.empty((n, 3, 7))
     res = np.empty((n, 3))
     jm, rv = jac.reshape(3 * n, 7), res.reshape(3 * n)
@@ -160,7 +183,7 @@ def fit_pose(
         a = s * shape @ r.T
         x = a + t
         zc = x[:, 2]
-        if zc.min() <= 0.05:
+        if np.minimum.reduce(zc) <= 0.05:
             return None
         iz = 1.0 / zc
         p = x[:, :2] * iz[:, None]  # (pu, pv)
@@ -172,13 +195,13 @@ def fit_pose(
         wp = np.maximum(1 - (ruv2[:, 0] + ruv2[:, 1]) / c2, 0.0)  # sqrt of Tukey's weight
         wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
         ext[:, :3] = a
-        ext[:, 5] = a[:, 2] - soff
-        d = np.take(ext, _D_IDX, axis=1) * _D_SIGN  # (n, [dX, dY, dZ, d depth], 7)
+        np.subtract(a[:, 2], soff, out=ext[:, 12])
+        np.multiply(p[:, :, None], ext[:, None, :4], out=ext_p)
         # d(u)/d. = fu/Z (dX - pu dZ), d(v)/d. likewise, each weighted.
         wpc = wp[:, None]
-        gp = (f * iz[:, None] * wpc)[:, :, None]
-        np.multiply(gp, d[:, :2] - p[:, :, None] * d[:, 2:3], out=jac[:, :2])
-        np.multiply((sz * wz)[:, None], d[:, 3], out=jac[:, 2])
+        np.multiply(f * iz[:, None], wpc, out=w3[:, :2, 0])
+        np.multiply(sz, wz, out=w3[:, 2, 0])
+        np.multiply((ext @ _D_MAP).reshape(n, 3, 7), w3, out=jac)
         np.multiply(ruv, wpc, out=res[:, :2])
         np.multiply(rz, wz, out=res[:, 2])
         jt = jm.T
