@@ -84,11 +84,23 @@ _SEG_END = np.concatenate(
 )
 
 
+def _segment_map() -> F64:
+    """(28, 21): the segments' starts then ends as rows of the landmarks, 1 or two halves a row
+    (exact: the same bits as ``ext`` gathered in ``finger_segments``)."""
+    ext = np.zeros((25, 21))
+    ext[np.arange(21), np.arange(21)] = 1.0
+    ext[_MIDS, _BASES] = ext[_MIDS, _BASES + 1] = 0.5
+    return np.concatenate([ext[_SEG_START], ext[_SEG_END]])
+
+
+_SEG_MAP = _segment_map()
+
+
 def finger_segments(uv: F64) -> tuple[F64, F64]:
     """2-D segments (starts, ends) of the fingers beyond the middle of their first phalanx and
     of the thumb beyond its MCP: what can lie in front of the palm when a finger curls."""
-    ext = np.concatenate([uv[:, :2], 0.5 * (uv[_BASES, :2] + uv[_BASES + 1, :2])])
-    return ext[_SEG_START], ext[_SEG_END]
+    ends = _SEG_MAP @ uv[:, :2]
+    return ends[: len(_SEG_START)], ends[len(_SEG_START) :]
 
 
 def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
@@ -102,7 +114,7 @@ def far_from_fingers(px: F64, uv: F64, radius_px: float) -> np.ndarray:
     dx = px[:, 0] - ax
     dy = px[:, 1] - ay
     t = (dx * abx + dy * aby) * inv[:, None]
-    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
+    np.clip(t, 0.0, 1.0, out=t)
     dx -= t * abx
     dy -= t * aby
     d2 = dx * dx
