@@ -45,10 +45,10 @@ def deproject(k: Intrinsics, u: F64, v: F64, z: F64) -> F64:
 
 
 def cross3(a: F64, b: F64) -> F64:
-    """Cross product of two 3-vectors (np.cross costs ten times more at this size)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+    """Cross product of two 3-vectors (np.cross costs ten times more at this size), on Python
+    floats (the same IEEE arithmetic as numpy's scalars, at a third of their cost)."""
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def vector_norm(v: F64) -> float:

@@ -18,11 +18,11 @@ _NEXT = np.roll(np.arange(len(PALM_OUTLINE)), -1)
 def patch_depth(depth: np.ndarray, uv: F64, half: int, near_m: float | None, band_m: float) -> F64:
     """Median valid depth in a patch around each pixel; 0 where nothing valid is near the hand."""
     h, w = depth.shape
-    du, dv = _patch_offsets(half)
-    # np.minimum(np.maximum()) is np.clip at a third of its call cost.
-    uu = np.minimum(np.maximum(np.rint(uv[:, 0]).astype(np.intp)[:, None] + du, 0), w - 1)
-    vv = np.minimum(np.maximum(np.rint(uv[:, 1]).astype(np.intp)[:, None] + dv, 0), h - 1)
-    z = depth[vv, uu].astype(np.float64)
+    # (N, 2, patch): each pixel's patch columns and rows, clipped to the image; np.minimum
+    # (np.maximum()) is np.clip at a third of its call cost.
+    uv_patch = np.rint(uv[:, :2]).astype(np.intp)[:, :, None] + _patch_offsets(half)
+    uv_patch = np.minimum(np.maximum(uv_patch, 0, out=uv_patch), ((w - 1,), (h - 1,)))
+    z = depth[uv_patch[:, 1], uv_patch[:, 0]].astype(np.float64)
     bad = z <= 0
     if near_m is not None:
         # Background rejection: only depths near the hand's own depth count.
@@ -33,11 +33,11 @@ def patch_depth(depth: np.ndarray, uv: F64, half: int, near_m: float | None, ban
 
 
 @cache
-def _patch_offsets(half: int) -> tuple[np.ndarray, np.ndarray]:
-    """Column and row offsets of a (2 half + 1)² patch, row-major."""
+def _patch_offsets(half: int) -> np.ndarray:
+    """Column and row offsets of a (2 half + 1)² patch, row-major, shape (2, patch)."""
     r = np.arange(-half, half + 1)
     du, dv = np.meshgrid(r, r)
-    return du.ravel(), dv.ravel()
+    return np.array([du.ravel(), dv.ravel()])
 
 
 def median(x: F64) -> float:
@@ -54,13 +54,13 @@ def row_nanmedian(z: F64) -> F64:
     """``np.nanmedian(z, axis=1)`` (NaN for a row with no number), at a tenth of its cost:
     for small arrays numpy takes a masked-array path that cost ~0.25 ms a call."""
     s = np.sort(z, axis=1)  # NaN sorts last
-    n = np.count_nonzero(~np.isnan(z), axis=1)
+    n = z.shape[1] - np.isnan(z).sum(axis=1)
     rows = np.arange(len(z))
     low = s[rows, np.maximum((n - 1) // 2, 0)]
     high = s[rows, np.minimum(n // 2, z.shape[1] - 1)]
-    med = np.where(n % 2 == 1, low, (low + high) / 2)
-    med[n == 0] = np.nan
-    return med
+    # An odd count has low == high, and (x + x) / 2 is x exactly; a row with no number has
+    # NaN at both.
+    return np.asarray((low + high) / 2)
 
 
 def fan_pattern(rows: int) -> F64:
