@@ -437,14 +437,17 @@ class RobustEstimator(PoseEstimator):
         if float(e1 @ e1) < 0.25:
             e1 = normalize(cross3(_EX, n))
         e2 = cross3(n, e1)
-        q = pts @ np.column_stack([e1, e2])
+        plane_axes = np.empty((3, 2))
+        plane_axes[:, 0], plane_axes[:, 1] = e1, e2
+        q = pts @ plane_axes
         keep = np.ones(5, dtype=bool)
         if o.reject_outliers:
             keep = consensus(self.reference, q, o.outlier_m)
         ang, t = procrustes_2d(self.reference, q, keep)
         x = math.cos(ang) * e1 + math.sin(ang) * e2
         y = cross3(n, x)
-        rotation = np.column_stack([x, y, n])
+        rotation = np.empty((3, 3))
+        rotation[:, 0], rotation[:, 1], rotation[:, 2] = x, y, n
         surface = t[0] * e1 + t[1] * e2 + np.dot(pts.sum(axis=0) / len(pts), n) * n
         local = (pts - surface) @ rotation[:, :2]
         return rotation, surface, keep, local
@@ -483,15 +486,24 @@ def blend(a: F64, b: F64, w: float) -> F64:
 
 
 def procrustes_2d(ref: F64, q: F64, keep: np.ndarray) -> tuple[float, F64]:
-    """Angle and translation with R(angle) ref + t ≈ q over the kept points."""
-    a, b = ref[keep], q[keep]
-    ca, cb = a.sum(axis=0) / len(a), b.sum(axis=0) / len(b)  # the means, without np.mean's wrapper
-    a0, b0 = a - ca, b - cb
-    s = np.sum(a0[:, 0] * b0[:, 1] - a0[:, 1] * b0[:, 0])
-    c = np.sum(a0[:, 0] * b0[:, 0] + a0[:, 1] * b0[:, 1])
-    ang = math.atan2(float(s), float(c))
+    """Angle and translation with R(angle) ref + t ≈ q over the kept points.
+
+    On Python floats (a handful of points), summed in numpy's order for so few (one after the
+    other, from the first): the same bits as the array arithmetic, at a fraction of its calls."""
+    pairs = [(a, b) for a, b, k in zip(ref.tolist(), q.tolist(), keep.tolist(), strict=True) if k]
+    (ax, ay), (bx, by) = pairs[0]
+    for (x, y), (u, v) in pairs[1:]:
+        ax, ay, bx, by = ax + x, ay + y, bx + u, by + v
+    m = len(pairs)
+    ax, ay, bx, by = ax / m, ay / m, bx / m, by / m
+    s = c = -0.0
+    for (x, y), (u, v) in pairs:
+        x, y, u, v = x - ax, y - ay, u - bx, v - by
+        s += x * v - y * u
+        c += x * u + y * v
+    ang = math.atan2(s, c)
     co, si = math.cos(ang), math.sin(ang)
-    return ang, cb - np.array([co * ca[0] - si * ca[1], si * ca[0] + co * ca[1]])
+    return ang, np.array([bx - (co * ax - si * ay), by - (si * ax + co * ay)])
 
 
 def apply_2d(ref: F64, ang: float, t: F64) -> F64:
@@ -515,10 +527,13 @@ def consensus(ref: F64, q: F64, tol_m: float) -> np.ndarray:
     ca, cb = (m @ zr) / 3.0, (m @ zq) / 3.0
     a0 = zr[None] - ca[:, None]
     b0 = zq[None] - cb[:, None]
-    turn = np.exp(1j * np.angle(np.sum(m * (a0.conj() * b0), axis=1)))
+    turn = np.exp(1j * np.angle((m * (a0.conj() * b0)).sum(axis=1)))
     res = np.abs(turn[:, None] * a0 + cb[:, None] - zq[None])
     agree = res <= tol_m
-    best = int(np.lexsort((np.sum(res * agree, axis=1), -agree.sum(axis=1)))[0])
+    # The most landmarks in agreement, then the smallest residual, then the first (lexsort's
+    # order), on Python numbers.
+    count, spread = agree.sum(axis=1).tolist(), (res * agree).sum(axis=1).tolist()
+    best = min(range(len(count)), key=lambda i: (-count[i], spread[i]))
     keep = agree[best]
     return keep if keep.sum() >= 3 else np.ones(5, dtype=bool)
 
