@@ -179,7 +179,11 @@ def fit_pose(
     res = np.empty((n, 3))
     jm, rv = jac.reshape(3 * n, 7), res.reshape(3 * n)
     wz = okf
-    for it in range(o.iterations):
+    # Tukey's width², wide for the first iterations
+    widths = [
+        (o.tukey if it >= o.wide_iterations else 3 * o.tukey) ** 2 for it in range(o.iterations)
+    ]
+    for c2 in widths:
         a = s * shape @ r.T
         x = a + t
         zc = x[:, 2]
@@ -190,7 +194,6 @@ def fit_pose(
         ruv = f * p + px_off
         soff = s * off
         rz = (zc - soff - z) * sz  # weighted by 0 where there is no depth
-        c2 = (o.tukey if it >= o.wide_iterations else 3 * o.tukey) ** 2
         ruv2 = ruv * ruv
         wp = np.maximum(1 - (ruv2[:, 0] + ruv2[:, 1]) / c2, 0.0)  # sqrt of Tukey's weight
         wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
@@ -206,9 +209,10 @@ def fit_pose(
         np.multiply(rz, wz, out=res[:, 2])
         jt = jm.T
         step = lapack.solve(jt @ jm + _DAMP, -(jt @ rv))
-        r = _rodrigues(step[:3]) @ r
+        w0, w1, w2, *_, log_s = step.tolist()
+        r = _rodrigues(w0, w1, w2) @ r
         t = t + step[3:6]
-        s = s * math.exp(min(max(float(step[6]), -0.3), 0.3))
+        s = s * math.exp(min(max(log_s, -0.3), 0.3))
     return r, t, s, int(np.count_nonzero(wz))
 
 
@@ -222,8 +226,8 @@ def _median_rows(x: F64) -> F64:
     return np.asarray((part[h - 1] + part[h]) / 2)
 
 
-def _rodrigues(v: F64) -> F64:
-    x, y, z = float(v[0]), float(v[1]), float(v[2])
+def _rodrigues(x: float, y: float, z: float) -> F64:
+    """The rotation by rotation vector (x, y, z)."""
     th = math.sqrt(x * x + y * y + z * z)
     if th < 1e-12:
         return np.eye(3)
