@@ -71,7 +71,8 @@ def matrix_to_rpy(r: F64) -> F64:
 def quat_to_matrix(q: Vector) -> F64:
     """The rotation matrix of quaternion ``(w, x, y, z)``; normalised first."""
     qa = np.asarray(q, dtype=float)
-    w, x, y, z = qa / np.linalg.norm(qa)
+    # on Python floats: the same IEEE arithmetic as numpy's scalars, at a third of the cost
+    w, x, y, z = (qa / np.linalg.norm(qa)).tolist()
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
@@ -83,29 +84,22 @@ def quat_to_matrix(q: Vector) -> F64:
 
 def matrix_to_quat(r: F64) -> F64:
     """Unit quaternion ``(w, x, y, z)`` of a rotation matrix, with ``w >= 0``."""
-    m = r
     # Shepperd's method: divide by the largest of the four candidates, never by a small one.
-    t = np.trace(m)
+    # On Python floats (the same IEEE arithmetic as numpy's scalars, at a third of the cost).
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(r, dtype=float).tolist()
+    t = m00 + m11 + m22
     if t > 0:
-        s = np.sqrt(t + 1.0) * 2
-        q = np.array(
-            [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-        )
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = np.array(
-            [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-        )
-    elif m[1, 1] > m[2, 2]:
-        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = np.array(
-            [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-        )
+        s = math.sqrt(t + 1.0) * 2
+        q = np.array([0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s])
+    elif m00 > m11 and m00 > m22:
+        s = math.sqrt(1.0 + m00 - m11 - m22) * 2
+        q = np.array([(m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s])
+    elif m11 > m22:
+        s = math.sqrt(1.0 + m11 - m00 - m22) * 2
+        q = np.array([(m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s])
     else:
-        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = np.array(
-            [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-        )
+        s = math.sqrt(1.0 + m22 - m00 - m11) * 2
+        q = np.array([(m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s])
     q = q / np.linalg.norm(q)
     return q if q[0] >= 0 else -q
 
