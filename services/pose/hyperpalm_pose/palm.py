@@ -41,12 +41,15 @@ def _patch_offsets(half: int) -> np.ndarray:
 
 
 def median(x: F64) -> float:
-    """``np.median`` of a 1-D array without NaN, without its generic-axis overhead."""
+    """``np.median`` of a 1-D array without NaN, without its generic-axis overhead (and
+    ``np.partition``'s wrapper: the copy and the in-place partition it makes)."""
     n = len(x)
     k = n // 2
+    part = x.copy()
     if n % 2:
-        return float(np.partition(x, k)[k])
-    part = np.partition(x, (k - 1, k))
+        part.partition(k)
+        return float(part[k])
+    part.partition((k - 1, k))
     return float((part[k - 1] + part[k]) / 2)
 
 

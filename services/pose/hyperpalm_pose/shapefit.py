@@ -217,12 +217,15 @@ def fit_pose(
 
 
 def _median_rows(x: F64) -> F64:
-    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead."""
+    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead (and
+    ``np.partition``'s wrapper)."""
     m = len(x)
     h = m // 2
+    part = x.copy()
     if m % 2:
-        return np.asarray(np.partition(x, h, axis=0)[h])
-    part = np.partition(x, (h - 1, h), axis=0)
+        part.partition(h, axis=0)
+        return part[h]
+    part.partition((h - 1, h), axis=0)
     return np.asarray((part[h - 1] + part[h]) / 2)
 
 
