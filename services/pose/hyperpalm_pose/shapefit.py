@@ -169,6 +169,9 @@ def fit_pose(
     t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
     f = np.array([k.fx, k.fy]) / o.pixel_sd_px
     px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
+    # The residuals are kept negated (-f p - px_off is -(f p + px_off) exactly), so the normal
+    # equations' right side needs no negation.
+    neg_f, neg_px_off = -f, -px_off
     sz = 1.0 / o.depth_sd_m
     okf = ok.astype(np.float64)
     ext = np.empty((n, 13))  # (a0, a1, a2, 1, pu (a0, a1, a2, 1), pv (a0, a1, a2, 1), a2 - s off)
@@ -176,8 +179,9 @@ def fit_pose(
     ext_p = ext[:, 4:12].reshape(n, 2, 4)  # a view
     w3 = np.empty((n, 3, 1))  # each row's weight: fu / Z, fv / Z (by the pixel's), depth's
     jac = np.empty((n, 3, 7))
-    res = np.empty((n, 3))
+    res = np.empty((n, 3))  # minus the weighted residuals
     jm, rv = jac.reshape(3 * n, 7), res.reshape(3 * n)
+    sq = np.empty((n, 2))  # each landmark's squared residuals: pixel (u² + v²), depth
     wz = okf
     # Tukey's width², wide for the first iterations
     widths = [
@@ -191,12 +195,15 @@ def fit_pose(
             return None
         iz = 1.0 / zc
         p = x[:, :2] * iz[:, None]  # (pu, pv)
-        ruv = f * p + px_off
+        neg_ruv = neg_f * p + neg_px_off
         soff = s * off
-        rz = (zc - soff - z) * sz  # weighted by 0 where there is no depth
-        ruv2 = ruv * ruv
-        wp = np.maximum(1 - (ruv2[:, 0] + ruv2[:, 1]) / c2, 0.0)  # sqrt of Tukey's weight
-        wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
+        neg_rz = (z - (zc - soff)) * sz  # weighted by 0 where there is no depth
+        ruv2 = neg_ruv * neg_ruv
+        np.add(ruv2[:, 0], ruv2[:, 1], out=sq[:, 0])
+        np.multiply(neg_rz, neg_rz, out=sq[:, 1])
+        tukey = np.maximum(1 - sq / c2, 0.0)  # sqrt of Tukey's weight: pixel, depth
+        wp = tukey[:, 0]
+        wz = tukey[:, 1] * okf
         ext[:, :3] = a
         np.subtract(a[:, 2], soff, out=ext[:, 12])
         np.multiply(p[:, :, None], ext[:, None, :4], out=ext_p)
@@ -205,10 +212,10 @@ def fit_pose(
         np.multiply(f * iz[:, None], wpc, out=w3[:, :2, 0])
         np.multiply(sz, wz, out=w3[:, 2, 0])
         np.multiply((ext @ _D_MAP).reshape(n, 3, 7), w3, out=jac)
-        np.multiply(ruv, wpc, out=res[:, :2])
-        np.multiply(rz, wz, out=res[:, 2])
+        np.multiply(neg_ruv, wpc, out=res[:, :2])
+        np.multiply(neg_rz, wz, out=res[:, 2])
         jt = jm.T
-        step = lapack.solve(jt @ jm + _DAMP, -(jt @ rv))
+        step = lapack.solve(jt @ jm + _DAMP, jt @ rv)
         w0, w1, w2, *_, log_s = step.tolist()
         r = _rodrigues(w0, w1, w2) @ r
         t = t + step[3:6]
