@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hyperpalm_pose import lapack
 from hyperpalm_pose.geometry import F64, kabsch, palm_frame, pixel_rays
 from hyperpalm_pose.palm import patch_depth
 from hyperpalm_schemas.camera_model import Intrinsics
@@ -127,6 +128,27 @@ _D_IDX = np.array(
 )
 _D_SIGN = np.ones((4, 7))
 _D_SIGN[0, 2] = _D_SIGN[1, 0] = _D_SIGN[2, 1] = _D_SIGN[3, 1] = -1.0
+
+
+def _derivative_map() -> F64:
+    """The rows a joint adds to the Jacobian (before their weights): dX - pu dZ, dY - pv dZ
+    and d(depth), as one product of the joint's (a0, a1, a2, 1, pu (a0, a1, a2, 1),
+    pv (a0, a1, a2, 1), a2 - s off) with this (13, 21) matrix of 0 and ±1. Each entry sums at
+    most two terms, so the product has the same bits as the terms taken one by one."""
+    col = {0: 0, 1: 1, 2: 2, 3: 3, 5: 12}  # a gather index's column (4, the zero, has none)
+    m = np.zeros((13, 3, 7))
+    for j in range(7):
+        for row in range(2):
+            if _D_IDX[row, j] in col:
+                m[col[_D_IDX[row, j]], row, j] += _D_SIGN[row, j]
+            if _D_IDX[2, j] in col:  # - p dZ, from the row's p block (dZ never takes a2 - s off)
+                m[4 + 4 * row + col[_D_IDX[2, j]], row, j] -= _D_SIGN[2, j]
+        if _D_IDX[3, j] in col:
+            m[col[_D_IDX[3, j]], 2, j] += _D_SIGN[3, j]
+    return m.reshape(13, 21)
+
+
+_D_MAP = _derivative_map()
 _DAMP = 1e-6 * np.eye(7)
 
 
@@ -147,59 +169,75 @@ def fit_pose(
     t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
     f = np.array([k.fx, k.fy]) / o.pixel_sd_px
     px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
+    # The residuals are kept negated (-f p - px_off is -(f p + px_off) exactly), so the normal
+    # equations' right side needs no negation.
+    neg_f, neg_px_off = -f, -px_off
     sz = 1.0 / o.depth_sd_m
     okf = ok.astype(np.float64)
-    ext = np.zeros((n, 6))
+    ext = np.empty((n, 13))  # (a0, a1, a2, 1, pu (a0, a1, a2, 1), pv (a0, a1, a2, 1), a2 - s off)
     ext[:, 3] = 1.0
+    ext_p = ext[:, 4:12].reshape(n, 2, 4)  # a view
+    w3 = np.empty((n, 3, 1))  # each row's weight: fu / Z, fv / Z (by the pixel's), depth's
     jac = np.empty((n, 3, 7))
-    res = np.empty((n, 3))
+    res = np.empty((n, 3))  # minus the weighted residuals
     jm, rv = jac.reshape(3 * n, 7), res.reshape(3 * n)
+    sq = np.empty((n, 2))  # each landmark's squared residuals: pixel (u² + v²), depth
     wz = okf
-    for it in range(o.iterations):
+    # Tukey's width², wide for the first iterations
+    widths = [
+        (o.tukey if it >= o.wide_iterations else 3 * o.tukey) ** 2 for it in range(o.iterations)
+    ]
+    for c2 in widths:
         a = s * shape @ r.T
         x = a + t
         zc = x[:, 2]
-        if zc.min() <= 0.05:
+        if np.minimum.reduce(zc) <= 0.05:
             return None
         iz = 1.0 / zc
         p = x[:, :2] * iz[:, None]  # (pu, pv)
-        ruv = f * p + px_off
+        neg_ruv = neg_f * p + neg_px_off
         soff = s * off
-        rz = (zc - soff - z) * sz  # weighted by 0 where there is no depth
-        c2 = (o.tukey if it >= o.wide_iterations else 3 * o.tukey) ** 2
-        ruv2 = ruv * ruv
-        wp = np.maximum(1 - (ruv2[:, 0] + ruv2[:, 1]) / c2, 0.0)  # sqrt of Tukey's weight
-        wz = np.maximum(1 - rz * rz / c2, 0.0) * okf
+        neg_rz = (z - (zc - soff)) * sz  # weighted by 0 where there is no depth
+        ruv2 = neg_ruv * neg_ruv
+        np.add(ruv2[:, 0], ruv2[:, 1], out=sq[:, 0])
+        np.multiply(neg_rz, neg_rz, out=sq[:, 1])
+        tukey = np.maximum(1 - sq / c2, 0.0)  # sqrt of Tukey's weight: pixel, depth
+        wp = tukey[:, 0]
+        wz = tukey[:, 1] * okf
         ext[:, :3] = a
-        ext[:, 5] = a[:, 2] - soff
-        d = np.take(ext, _D_IDX, axis=1) * _D_SIGN  # (n, [dX, dY, dZ, d depth], 7)
+        np.subtract(a[:, 2], soff, out=ext[:, 12])
+        np.multiply(p[:, :, None], ext[:, None, :4], out=ext_p)
         # d(u)/d. = fu/Z (dX - pu dZ), d(v)/d. likewise, each weighted.
         wpc = wp[:, None]
-        gp = (f * iz[:, None] * wpc)[:, :, None]
-        np.multiply(gp, d[:, :2] - p[:, :, None] * d[:, 2:3], out=jac[:, :2])
-        np.multiply((sz * wz)[:, None], d[:, 3], out=jac[:, 2])
-        np.multiply(ruv, wpc, out=res[:, :2])
-        np.multiply(rz, wz, out=res[:, 2])
+        np.multiply(f * iz[:, None], wpc, out=w3[:, :2, 0])
+        np.multiply(sz, wz, out=w3[:, 2, 0])
+        np.multiply((ext @ _D_MAP).reshape(n, 3, 7), w3, out=jac)
+        np.multiply(neg_ruv, wpc, out=res[:, :2])
+        np.multiply(neg_rz, wz, out=res[:, 2])
         jt = jm.T
-        step = np.asarray(np.linalg.solve(jt @ jm + _DAMP, -(jt @ rv)), np.float64)
-        r = _rodrigues(step[:3]) @ r
+        step = lapack.solve(jt @ jm + _DAMP, jt @ rv)
+        w0, w1, w2, *_, log_s = step.tolist()
+        r = _rodrigues(w0, w1, w2) @ r
         t = t + step[3:6]
-        s = s * math.exp(min(max(float(step[6]), -0.3), 0.3))
+        s = s * math.exp(min(max(log_s, -0.3), 0.3))
     return r, t, s, int(np.count_nonzero(wz))
 
 
 def _median_rows(x: F64) -> F64:
-    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead."""
+    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead (and
+    ``np.partition``'s wrapper)."""
     m = len(x)
     h = m // 2
+    part = x.copy()
     if m % 2:
-        return np.asarray(np.partition(x, h, axis=0)[h])
-    part = np.partition(x, (h - 1, h), axis=0)
+        part.partition(h, axis=0)
+        return part[h]
+    part.partition((h - 1, h), axis=0)
     return np.asarray((part[h - 1] + part[h]) / 2)
 
 
-def _rodrigues(v: F64) -> F64:
-    x, y, z = float(v[0]), float(v[1]), float(v[2])
+def _rodrigues(x: float, y: float, z: float) -> F64:
+    """The rotation by rotation vector (x, y, z)."""
     th = math.sqrt(x * x + y * y + z * z)
     if th < 1e-12:
         return np.eye(3)
