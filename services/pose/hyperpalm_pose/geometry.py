@@ -20,7 +20,8 @@ F64 = NDArray[np.float64]
 WRIST, THUMB_CMC, INDEX_MCP, MIDDLE_MCP, RING_MCP, PINKY_MCP = 0, 1, 5, 9, 13, 17
 PALM = (WRIST, INDEX_MCP, MIDDLE_MCP, RING_MCP, PINKY_MCP)
 """The palm's rigid landmarks: they do not move when the fingers flex."""
-_PALM = np.array(PALM)
+PALM_INDEX = np.array(PALM)
+"""PALM as an index array."""
 
 R_REF: F64 = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 """Hand axes (columns x, y=fingers, z=palm normal) for a palm facing the camera, fingers up."""
@@ -81,7 +82,7 @@ def palm_frame(points: F64) -> tuple[F64, F64]:
     """(palm centre, hand axes as columns) of 21 landmarks in any frame: the best plane of the
     wrist and four knuckles, its normal on the palm side (``palm_normal_sign``), y towards the
     middle knuckle. Real palms are not flat; the plane is the least-squares one."""
-    palm = points[_PALM]
+    palm = points[PALM_INDEX]
     centre = palm.sum(axis=0) / len(palm)  # palm.mean(axis=0), without its wrapper
     normal = lapack.svd(palm - centre)[2][2]
     across = points[INDEX_MCP] - points[PINKY_MCP]
@@ -123,9 +124,3 @@ def tls_plane(p: F64, w: F64) -> tuple[F64, F64, float, F64]:
     evals, evecs = lapack.eigh(cov)
     n = evecs[:, 0]
     return c, n, math.sqrt(max(float(evals[0]), 0.0)), n @ d
-
-
-def fit_plane_tls(p: F64, w: F64 | None = None) -> tuple[F64, F64, float]:
-    """Total least squares plane: (centroid, unit normal, rms orthogonal residual)."""
-    c, n, rms, _ = tls_plane(p, np.ones(len(p)) if w is None else w)
-    return c, n, rms

@@ -41,16 +41,21 @@ def _patch_offsets(half: int) -> np.ndarray:
 
 
 def median(x: F64) -> float:
-    """``np.median`` of a 1-D array without NaN, without its generic-axis overhead (and
+    """``np.median`` of a 1-D array without NaN (``median_rows``)."""
+    return float(median_rows(x))
+
+
+def median_rows(x: F64) -> F64:
+    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead (and
     ``np.partition``'s wrapper: the copy and the in-place partition it makes)."""
-    n = len(x)
-    k = n // 2
+    m = len(x)
+    h = m // 2
     part = x.copy()
-    if n % 2:
-        part.partition(k)
-        return float(part[k])
-    part.partition((k - 1, k))
-    return float((part[k - 1] + part[k]) / 2)
+    if m % 2:
+        part.partition(h, axis=0)
+        return np.asarray(part[h])
+    part.partition((h - 1, h), axis=0)
+    return np.asarray((part[h - 1] + part[h]) / 2)
 
 
 def row_nanmedian(z: F64) -> F64:

@@ -23,6 +23,7 @@ from hyperpalm_pose.filters import PoseFilter
 from hyperpalm_pose.geometry import (
     F64,
     PALM,
+    PALM_INDEX,
     cross3,
     det3,
     frame_from_axes,
@@ -48,7 +49,6 @@ from hyperpalm_schemas.rotations import (
 
 # Positions of the wrist, index, middle, ring and pinky knuckles within PALM.
 _W, _I, _M, _P = 0, 1, 2, 4
-_PALM = np.array(PALM)
 _EX, _EY = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
 
 
@@ -180,7 +180,7 @@ class RobustEstimator(PoseEstimator):
         if plane is None:
             return self._palm_unseen(uv, depth_m, k, world_m, t_s)
         c, n, rms, valid_frac, z_ref = plane
-        palm_uv = uv[_PALM]
+        palm_uv = uv[PALM_INDEX]
         rays = pixel_rays(k, palm_uv)
         surface_hits = rays * (np.dot(c, n) / (rays @ n))[:, None]
         across = cross3(surface_hits[_I] - surface_hits[_P], surface_hits[_M] - surface_hits[_W])
@@ -210,7 +210,7 @@ class RobustEstimator(PoseEstimator):
         # depth at the palm landmarks themselves against the fitted skin plane.
         axes = world_axes(world_m)
         world_deg = world_normal_deg(n, axes)
-        gap_mm = 1000 * knuckle_gap(z_lm[_PALM][keep], rays[keep], c, n)
+        gap_mm = 1000 * knuckle_gap(z_lm[PALM_INDEX][keep], rays[keep], c, n)
         turn_deg = world_rotation_deg(rotation, axes)
         # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
         plausible = (

@@ -20,7 +20,7 @@ import numpy as np
 
 from hyperpalm_pose import lapack
 from hyperpalm_pose.geometry import F64, kabsch, palm_frame, pixel_rays
-from hyperpalm_pose.palm import patch_depth
+from hyperpalm_pose.palm import median_rows, patch_depth
 from hyperpalm_schemas.camera_model import Intrinsics
 
 SURFACE_M = np.array([12, 12, 9, 8, 7] + [11, 8, 8, 7] * 4, dtype=np.float64) / 1000
@@ -166,7 +166,7 @@ def fit_pose(
     rays = pixel_rays(k, uv)
     r, s = r0, 1.0
     a = shape @ r.T
-    t = _median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
+    t = median_rows(rays[ok] * (z[ok] + off[ok])[:, None] - a[ok])
     f = np.array([k.fx, k.fy]) / o.pixel_sd_px
     px_off = (np.array([k.cx, k.cy]) - uv[:, :2]) / o.pixel_sd_px
     # The residuals are kept negated (-f p - px_off is -(f p + px_off) exactly), so the normal
@@ -221,19 +221,6 @@ def fit_pose(
         t = t + step[3:6]
         s = s * math.exp(min(max(log_s, -0.3), 0.3))
     return r, t, s, int(np.count_nonzero(wz))
-
-
-def _median_rows(x: F64) -> F64:
-    """``np.median(x, axis=0)`` (no NaN), without its generic-axis overhead (and
-    ``np.partition``'s wrapper)."""
-    m = len(x)
-    h = m // 2
-    part = x.copy()
-    if m % 2:
-        part.partition(h, axis=0)
-        return part[h]
-    part.partition((h - 1, h), axis=0)
-    return np.asarray((part[h - 1] + part[h]) / 2)
 
 
 def _rodrigues(x: float, y: float, z: float) -> F64:
