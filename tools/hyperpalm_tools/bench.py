@@ -198,6 +198,7 @@ def summarise(
         "queue_depth": br.queue_depths(rec),
         "slowest_frames": br.slowest_frames(lat),
         "engagements": br.engagements(rec),
+        "pose_notes": br.pose_notes(rec.poses),
         "loop_jitter": jitter,
         "mediapipe_share": share,
         "goals": goals,

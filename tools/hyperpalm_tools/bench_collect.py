@@ -52,14 +52,26 @@ class ModeChange:
     reason: str
 
 
+@dataclass(frozen=True)
+class PoseSeen:
+    """What one HandPose says of itself: whether it may drive, and why not."""
+
+    origin_ns: int
+    valid: bool
+    quality: float
+    has_depth: bool
+    note: str
+
+
 @dataclass
 class Recording:
-    """Everything heard, per topic name (``keys.X.name``) and per service for health, and the
-    modes state machine's transitions."""
+    """Everything heard, per topic name (``keys.X.name``) and per service for health, the
+    modes state machine's transitions, and each hand pose's quality."""
 
     seen: dict[str, list[Seen]] = field(default_factory=lambda: defaultdict(list))
     health: dict[str, list[HealthSample]] = field(default_factory=lambda: defaultdict(list))
     mode_changes: list[ModeChange] = field(default_factory=list)
+    poses: list[PoseSeen] = field(default_factory=list)
     undecodable: int = 0
 
 
@@ -135,6 +147,16 @@ class Collector:
                 return
             if name == keys.MODE_STATE.name:
                 self._mode_state(rec, recv_ns, body)
+            elif name == keys.HAND_POSE.name:
+                rec.poses.append(
+                    PoseSeen(
+                        origin_ns=int(h.get("origin_stamp_ns", 0)),
+                        valid=bool(body.get("valid", False)),
+                        quality=float(body.get("quality", 0.0)),
+                        has_depth=bool(body.get("has_depth", False)),
+                        note=str(body.get("note", "")),
+                    )
+                )
             rec.seen[name].append(
                 Seen(
                     recv_ns=recv_ns,

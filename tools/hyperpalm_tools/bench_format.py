@@ -65,6 +65,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
         *_queues(report),
         *_slowest(report),
         *_engagements(report),
+        *_pose_notes(report),
         (
             "MediaPipe",
             f"mean {_f(share['mediapipe_mean_ms'])} ms = {_f(share['of_frame_interval_pct'], 0)} % "
@@ -180,6 +181,20 @@ def _engagements(report: dict[str, Any]) -> list[tuple[str, str]]:
         for s in eng["stops"].values()
     )
     return [("engagements", f"{eng['engaged']} engaged; stops: {stops or 'none'}")]
+
+
+def _pose_notes(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """Why hand poses could not drive (older reports have none)."""
+    notes = report.get("pose_notes")
+    if notes is None:
+        return []
+    why = "; ".join(f"{n} × {note!r}" for note, n in notes["by_note"].items())
+    text = f"{notes['valid']} valid ({notes['with_depth']} with depth), "
+    text += f"{notes['noted']} not to drive"
+    if why:
+        run_ms = _f(notes["longest_run_ms"])
+        text += f": {why}; longest run {notes['longest_run']} frames ({run_ms} ms)"
+    return [("hand poses", text)]
 
 
 def _budget(report: dict[str, Any]) -> list[tuple[str, str]]:

@@ -17,7 +17,7 @@ import numpy as np
 
 from hyperpalm_runtime.stats import dist
 from hyperpalm_schemas import keys
-from hyperpalm_tools.bench_collect import HealthSample, Recording, Seen
+from hyperpalm_tools.bench_collect import HealthSample, PoseSeen, Recording, Seen
 
 GOAL_E2E_P99_MS = 60.0
 GOAL_E2E_FLOORS = 3.0
@@ -315,6 +315,34 @@ def engagements(rec: Recording) -> dict[str, Any]:
             entry["drove_s"].append((change.recv_ns - since_ns) / 1e9)
             since_ns = 0
     return {"engaged": engaged, "stops": stops}
+
+
+def pose_notes(poses: list[PoseSeen]) -> dict[str, Any]:
+    """What the hand poses said of themselves: how many were valid and with depth, how many
+    carried a note (the pose service's reason for a quality it will not drive on), by note,
+    and the longest run of consecutive valid poses with a note (frames, and ms from the first
+    one's capture to the last's): the modes service stops an engagement once low quality lasts
+    its ``low_quality_timeout_s``."""
+    valid = [p for p in sorted(poses, key=lambda p: p.origin_ns) if p.valid]
+    by_note: dict[str, int] = {}
+    run: list[PoseSeen] = []
+    longest: list[PoseSeen] = []
+    for p in valid:
+        if p.note:
+            by_note[p.note] = by_note.get(p.note, 0) + 1
+            run.append(p)
+            if len(run) > len(longest):
+                longest = list(run)
+        else:
+            run = []
+    return {
+        "valid": len(valid),
+        "with_depth": sum(p.has_depth for p in valid),
+        "noted": sum(by_note.values()),
+        "by_note": dict(sorted(by_note.items(), key=lambda kv: -kv[1])),
+        "longest_run": len(longest),
+        "longest_run_ms": (longest[-1].origin_ns - longest[0].origin_ns) / 1e6 if longest else 0.0,
+    }
 
 
 HOPS: tuple[tuple[str, str, str], ...] = (

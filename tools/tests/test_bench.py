@@ -399,3 +399,45 @@ def test_engagements_count_each_transition_once_and_group_stops_by_reason() -> N
     report = summarise(rec, 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9, 30.0, {}) | _machine()
     text = render_text(report | {"engagements": out})
     assert "3 engaged; stops: 1 × 'Close: stopped'" in text
+
+
+def test_pose_notes_count_why_poses_could_not_drive_and_the_longest_run() -> None:
+    from hyperpalm_schemas import HandPose
+    from hyperpalm_tools.bench_report import pose_notes
+
+    bus = MemoryBus()
+    col = Collector(bus)
+    col.start()
+    hidden, jump = "palm hidden or off the landmarks' geometry", "jump: not a motion"
+    # (valid, quality, has_depth, note) per frame, 33 ms apart; sent out of order below
+    frames = [
+        (True, 0.9, True, ""),
+        (True, 0.3, True, hidden),
+        (True, 0.3, True, hidden),
+        (True, 0.3, True, jump),
+        (True, 0.9, True, ""),
+        (False, 0.0, False, ""),
+        (True, 0.3, True, hidden),
+        (True, 0.6, False, ""),
+    ]
+    order = [0, 2, 1, 3, 4, 5, 7, 6]  # arrival order: the estimate's origin stamps decide runs
+    for seq, i in enumerate(order, 1):
+        valid, quality, has_depth, note = frames[i]
+        msg = HandPose(
+            header=Header.make("pose", seq, origin_stamp_ns=(1 + i) * 33 * MS),
+            frame_seq=i,
+            valid=valid,
+            quality=quality,
+            has_depth=has_depth,
+            note=note,
+        )
+        bus.put_raw(_key(msg), _encode(msg))
+    out = pose_notes(col.stop().poses)
+    assert out["valid"] == 7 and out["with_depth"] == 6 and out["noted"] == 4
+    assert out["by_note"] == {hidden: 3, jump: 1}
+    assert out["longest_run"] == 3 and out["longest_run_ms"] == pytest.approx(66.0)
+    rec = scripted()
+    report = summarise(rec, 1_000_000 * MS, 1_000_000 * MS + 2 * 10**9, 30.0, {}) | _machine()
+    text = render_text(report | {"pose_notes": out})
+    assert f"7 valid (6 with depth), 4 not to drive: 3 × {hidden!r}" in text
+    assert "longest run 3 frames (66.0 ms)" in text
