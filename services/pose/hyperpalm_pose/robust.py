@@ -124,6 +124,15 @@ class RobustOptions:
     2-4× the median (replayed offline) all within 2.22-2.38°)."""
     shape_agree_frames: int = 60
     shape_agree_median: float = 2.0
+    relearn_frames: int = 4
+    """Frames in a row whose palm landmarks disagree with the track's palm (fewer than four
+    inliers) while the world landmarks, the knuckle gap and the palm outline agree, after
+    which the track's palm is learned again from the next frame. The palm is learned over the
+    track's first trusted frames only, so one learned on a fist (its plane is the curled
+    fingers) refused the open hand for as long as the track lasted: on the demo session,
+    tracks started 3.3-3.7 s in refused 115 and 487 more frames than any other start (runs up
+    to 5.3 s); with this, at most 4 frames in a row (modes stops after 0.25 s of low
+    quality)."""
 
 
 class RobustEstimator(PoseEstimator):
@@ -153,6 +162,7 @@ class RobustEstimator(PoseEstimator):
         self._bias_n = float(self.o.bias_prior_frames)
         self._bias_rot = np.eye(3)
         self._disagree: deque[float] = deque(maxlen=self.o.shape_agree_frames)
+        self._palm_refuted = 0
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
@@ -212,14 +222,17 @@ class RobustEstimator(PoseEstimator):
         world_deg = world_normal_deg(n, axes)
         gap_mm = 1000 * knuckle_gap(z_lm[PALM_INDEX][keep], rays[keep], c, n)
         turn_deg = world_rotation_deg(rotation, axes)
-        # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
-        plausible = (
+        agrees = (
             world_deg <= o.max_world_deg
             and turn_deg <= o.max_world_turn_deg
             and gap_mm <= o.max_gap_mm
-            and inliers >= 4
             and self._visible >= o.min_visible
         )
+        # Two of five palm landmarks off the track's palm: the three left cannot vouch for it.
+        plausible = agrees and inliers >= 4
+        self._palm_refuted = self._palm_refuted + 1 if agrees and inliers < 4 else 0
+        if self._palm_refuted >= o.relearn_frames:
+            self.reference, self.ref_count, self._palm_refuted = None, 0, 0
         shape_deg = 0.0 if fit is None else geodesic_deg(rotation, fit.rotation @ self._bias())
         geometry_ok = plausible and shape_deg <= o.max_shape_deg
         continuous, restarted = (

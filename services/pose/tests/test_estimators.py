@@ -128,3 +128,24 @@ def test_no_depth_quality_drops_when_the_shape_does_not_explain_the_pixels(
     wrong = tilted_hand.world @ axis_rotation(0, np.radians(35)).T  # the world shape turned away
     res = create_estimator("robust").estimate(tilted_hand.uv, None, K, world_m=wrong)
     assert res is not None and res.quality < 0.5
+
+
+def test_a_track_whose_learned_palm_stops_fitting_learns_it_again() -> None:
+    """The track's palm is learned over its first trusted frames. When the palm seen later no
+    longer fits it (here a palm 25 % smaller, as a palm learned on a fist is to the open
+    hand) while the world landmarks, the depth and the shape fit all agree, the track learns
+    the palm again within a few frames instead of refusing the hand until it is lost."""
+    rot = axis_rotation(0, np.radians(15)) @ axis_rotation(1, np.radians(-10)) @ R_REF
+    pos = np.array([0.02, -0.01, 0.6])
+    est = create_estimator("robust")
+    qualities: list[float] = []
+    for scale, frames in ((1.0, 40), (0.75, 30)):
+        hand = PosedHand(rot, pos, shape=hand_shape(scale=scale))
+        for _ in range(frames):
+            t_s = len(qualities) / 30
+            res = est.estimate(hand.uv, hand.depth, K, world_m=hand.world, stamp_s=t_s)
+            assert res is not None
+            qualities.append(res.quality)
+    assert min(qualities[5:40]) >= 0.5  # the first palm drives
+    assert max(qualities[40:42]) < 0.5  # the new palm does not fit the learned one
+    assert min(qualities[50:]) >= 0.5  # learned again: it drives within a third of a second

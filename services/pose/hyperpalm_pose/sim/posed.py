@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hyperpalm_hand_model import hand_shape
+from hyperpalm_hand_model import HandShape, hand_shape
 from hyperpalm_pose.geometry import F64
 from hyperpalm_pose.sim.render import D435, SensorModel, render_depth
 
@@ -18,8 +18,15 @@ CLEAN = SensorModel(
 class PosedHand:
     """Depth, pixel landmarks and world landmarks of the hand at (rot, pos) in front of a D435."""
 
-    def __init__(self, rot: F64, pos: F64, sensor: SensorModel = CLEAN, seed: int = 0) -> None:
-        shape = hand_shape()
+    def __init__(
+        self,
+        rot: F64,
+        pos: F64,
+        sensor: SensorModel = CLEAN,
+        seed: int = 0,
+        shape: HandShape | None = None,
+    ) -> None:
+        shape = shape or hand_shape()
         self.rot, self.pos = rot, pos
         self.depth = render_depth(shape, rot, pos, D435, sensor, np.random.default_rng(seed))
         self.joints = shape.landmarks @ rot.T + pos
