@@ -54,11 +54,10 @@ class ModeChange:
 
 @dataclass(frozen=True)
 class PoseSeen:
-    """What one HandPose says of itself: whether it may drive, and why not."""
+    """What one HandPose says of itself: whether it is a pose, and why it may not drive."""
 
     origin_ns: int
     valid: bool
-    quality: float
     has_depth: bool
     note: str
 
@@ -66,7 +65,7 @@ class PoseSeen:
 @dataclass
 class Recording:
     """Everything heard, per topic name (``keys.X.name``) and per service for health, the
-    modes state machine's transitions, and each hand pose's quality."""
+    modes state machine's transitions, and what each hand pose says of itself."""
 
     seen: dict[str, list[Seen]] = field(default_factory=lambda: defaultdict(list))
     health: dict[str, list[HealthSample]] = field(default_factory=lambda: defaultdict(list))
@@ -152,7 +151,6 @@ class Collector:
                     PoseSeen(
                         origin_ns=int(h.get("origin_stamp_ns", 0)),
                         valid=bool(body.get("valid", False)),
-                        quality=float(body.get("quality", 0.0)),
                         has_depth=bool(body.get("has_depth", False)),
                         note=str(body.get("note", "")),
                     )

@@ -325,23 +325,25 @@ def pose_notes(poses: list[PoseSeen]) -> dict[str, Any]:
     its ``low_quality_timeout_s``."""
     valid = [p for p in sorted(poses, key=lambda p: p.origin_ns) if p.valid]
     by_note: dict[str, int] = {}
-    run: list[PoseSeen] = []
-    longest: list[PoseSeen] = []
-    for p in valid:
-        if p.note:
-            by_note[p.note] = by_note.get(p.note, 0) + 1
-            run.append(p)
-            if len(run) > len(longest):
-                longest = list(run)
-        else:
-            run = []
+    start = 0  # where the current run of noted poses began
+    best = (0, 0)  # the longest run so far: (start, length)
+    for i, p in enumerate(valid):
+        if not p.note:
+            start = i + 1
+            continue
+        by_note[p.note] = by_note.get(p.note, 0) + 1
+        if i + 1 - start > best[1]:
+            best = (start, i + 1 - start)
+    first, length = best
     return {
         "valid": len(valid),
         "with_depth": sum(p.has_depth for p in valid),
         "noted": sum(by_note.values()),
         "by_note": dict(sorted(by_note.items(), key=lambda kv: -kv[1])),
-        "longest_run": len(longest),
-        "longest_run_ms": (longest[-1].origin_ns - longest[0].origin_ns) / 1e6 if longest else 0.0,
+        "longest_run": length,
+        "longest_run_ms": (
+            (valid[first + length - 1].origin_ns - valid[first].origin_ns) / 1e6 if length else 0.0
+        ),
     }
 
 

@@ -166,9 +166,14 @@ class RobustEstimator(PoseEstimator):
 
     def _restart(self) -> None:
         """The track's continuity restarted: learn the palm again, forget the filter."""
+        self._forget_palm()
+        self.filter.reset()
+
+    def _forget_palm(self) -> None:
+        """Learn the track's palm again, from the next frame on."""
         self.reference = None
         self.ref_count = 0
-        self.filter.reset()
+        self._palm_refuted = 0
 
     def estimate(
         self,
@@ -232,7 +237,7 @@ class RobustEstimator(PoseEstimator):
         plausible = agrees and inliers >= 4
         self._palm_refuted = self._palm_refuted + 1 if agrees and inliers < 4 else 0
         if self._palm_refuted >= o.relearn_frames:
-            self.reference, self.ref_count, self._palm_refuted = None, 0, 0
+            self._forget_palm()
         shape_deg = 0.0 if fit is None else geodesic_deg(rotation, fit.rotation @ self._bias())
         geometry_ok = plausible and shape_deg <= o.max_shape_deg
         continuous, restarted = (

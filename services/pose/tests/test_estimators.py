@@ -133,7 +133,7 @@ def test_no_depth_quality_drops_when_the_shape_does_not_explain_the_pixels(
 def test_a_track_whose_learned_palm_stops_fitting_learns_it_again() -> None:
     """The track's palm is learned over its first trusted frames. When the palm seen later no
     longer fits it (here a palm 25 % smaller, as a palm learned on a fist is to the open
-    hand) while the world landmarks, the depth and the shape fit all agree, the track learns
+    hand) while the world landmarks, the knuckle gap and the palm outline agree, the track learns
     the palm again within a few frames instead of refusing the hand until it is lost."""
     rot = axis_rotation(0, np.radians(15)) @ axis_rotation(1, np.radians(-10)) @ R_REF
     pos = np.array([0.02, -0.01, 0.6])
