@@ -24,6 +24,7 @@ from typing import ClassVar
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.params import ParamServer
+from hyperpalm_runtime.placement import Core, place_process
 from hyperpalm_runtime.priority import (
     renice_process,
     set_callback_priority,
@@ -243,6 +244,7 @@ def run_service(
     settings: RuntimeSettings | None = None,
     realtime_priority: int = 0,
     nice: int = 0,
+    core: Core = Core.ANY,
 ) -> None:
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
@@ -256,6 +258,9 @@ def run_service(
     ``nice`` is added to the niceness of every thread the process has or starts (negative where
     permitted), before Zenoh opens, so a service's ordinary threads yield to, or are preferred
     over, the other ordinary work on the machine (a browser, say).
+    ``core`` says which CPUs the process's threads, and the threads and children it starts,
+    run on (``placement.py``; the ``cpu_placement`` setting turns it off), set before Zenoh
+    opens.
     A configuration mistake (in either settings, or one the service's constructor finds) ends
     the process with one line naming the setting and exit code 2.
     """
@@ -270,6 +275,7 @@ def run_service(
     )
     # Zenoh callbacks and the loop share the GIL: hand it over sooner than CPython's 5 ms.
     sys.setswitchinterval(settings.switch_interval_ms / 1e3)
+    cpus = place_process(core, settings.cpu_placement == "auto")
     if nice:
         now = renice_process(nice)
         if now is not None:
@@ -297,6 +303,8 @@ def run_service(
     if rt:
         set_realtime_process(priority)
     log.info("%s: loop %s", runner.service.name, f"SCHED_FIFO {priority}" if rt else "ordinary")
+    if cpus is not None:
+        log.info("%s: on CPU %s (%s)", program, ",".join(map(str, sorted(cpus))), core.value)
 
     def on_signal(_sig: int, _frame: object) -> None:
         runner.stop()

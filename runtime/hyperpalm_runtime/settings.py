@@ -112,6 +112,12 @@ class RuntimeSettings(HyperpalmSettings):
     switch_interval_ms: float = Field(
         default=1.0, gt=0.0, le=100.0, description="CPython GIL switch interval (default 5)"
     )
+    cpu_placement: Literal["auto", "off"] = Field(
+        default="auto",
+        description="auto: with two or more CPUs, the landmarker and pose services share the "
+        "last one and the other loops on the path keep off it (placement.py); off: the "
+        "scheduler decides",
+    )
 
     @field_validator("robot")
     @classmethod

@@ -140,6 +140,16 @@ def tree_cpu_s(root: int) -> float:
     return total
 
 
+def cpus_of(pids: dict[str, int]) -> dict[str, list[int]]:
+    """The CPUs each process may run on (its main thread's affinity: ``run_service`` pins
+    every thread alike, ``hyperpalm_runtime.placement``); a process gone is left out."""
+    found = {}
+    for name, pid in pids.items():
+        with contextlib.suppress(OSError):
+            found[name] = sorted(os.sched_getaffinity(pid))
+    return found
+
+
 def pinning(one_core: bool) -> dict[str, list[str]]:
     """``taskset`` prefixes by side for ``--one-core``: the operator side (and the router and
     console) on CPU 0, the robot side and the bench's own listener on CPU 1 (a stand-in for
@@ -360,6 +370,7 @@ def run_bench(
             if browser.poll() is not None:
                 raise RuntimeError(f"the browser exited with {browser.returncode} ({log_path})")
         time.sleep(warmup_s)
+        placed = cpus_of({n: launcher.procs[n].pid for n in names if n in launcher.procs})
         load_before, times_before = os.getloadavg(), cpu_times()
         cpu_of = {"router": lambda: proc_cpu_s(router.pid), "bench listener": time.process_time}
         if browser is not None:
@@ -406,6 +417,7 @@ def run_bench(
         "steal_pct": steal_percent(times_before, times_after),
     }
     report["mode"] = {"console": console, "one_core": one_core}
+    report["cpus_by_service"] = placed
     report["landmarker_alone"] = alone
     if console:
         report["console_page"] = page

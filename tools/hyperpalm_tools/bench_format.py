@@ -45,6 +45,7 @@ def _details(report: dict[str, Any]) -> list[tuple[str, str]]:
     return [
         *_floor(report),
         ("CPU (% of one core)", cpu),
+        *_placement(report),
         *_budget(report),
         (
             "frames",
@@ -208,6 +209,25 @@ def _budget(report: dict[str, Any]) -> list[tuple[str, str]]:
     )
     over = ", ".join(budget["over"]) or "none"
     return [("CPU budget (used / budget)", f"{each}; over budget: {over}")]
+
+
+def _placement(report: dict[str, Any]) -> list[tuple[str, str]]:
+    """Which CPUs each service ran on, as ranges (``cpu_placement``)."""
+    placed = report.get("cpus_by_service")
+    if not placed:
+        return []
+    return [("CPUs by service", ", ".join(f"{n} {_ranges(c)}" for n, c in placed.items()))]
+
+
+def _ranges(cpus: list[int]) -> str:
+    """``[0, 1, 2, 5]`` as ``0-2,5``."""
+    runs: list[list[int]] = []
+    for c in sorted(cpus):
+        if runs and runs[-1][-1] == c - 1:
+            runs[-1].append(c)
+        else:
+            runs.append([c])
+    return ",".join(str(r[0]) if len(r) == 1 else f"{r[0]}-{r[-1]}" for r in runs)
 
 
 def _floor(report: dict[str, Any]) -> list[tuple[str, str]]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +16,7 @@ import pytest
 from hyperpalm_runtime import MemoryBus
 from hyperpalm_schemas import HandLandmarks, Header, JointTargets, Message, keys
 from hyperpalm_schemas.samples import topic_examples
-from hyperpalm_tools.bench import preemption_from, steal_percent, summarise, tree_cpu_s
+from hyperpalm_tools.bench import PIPELINE, preemption_from, steal_percent, summarise, tree_cpu_s
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
 from hyperpalm_tools.bench_floor import floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
@@ -251,6 +252,14 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     assert len(report["goals"]) == 4 and all(isinstance(g["pass"], bool) for g in report["goals"])
     markdown = render_markdown(report)
     assert "end to end → joint targets" in markdown and "transport floor" in markdown
+    placed = report["cpus_by_service"]
+    assert set(placed) == set(PIPELINE)
+    if len(os.sched_getaffinity(0)) >= 2:  # the landmarker's CPU, shared with its stages
+        assert len(placed["gesture"]) == 1
+        assert placed["pose"] == placed["modes"] == placed["gesture"]
+        for name in ("camera", "gait", "servo_bridge"):
+            assert placed[name] and not set(placed[name]) & set(placed["gesture"]), name
+        assert "CPUs by service" in markdown
 
 
 @pytest.mark.integration

@@ -19,6 +19,7 @@ from hyperpalm_camera.settings import CameraSettings
 from hyperpalm_camera_drivers.base import CameraDriver, Capture
 from hyperpalm_camera_drivers.capture import FrameSource
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.placement import Core
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_schemas import Header, HealthStatus, keys
 from hyperpalm_schemas.camera import CameraInfo, ColorFrame, DepthFrame
@@ -154,5 +155,7 @@ class CameraService(Service):
 
 def main() -> None:
     run_service(
-        lambda bus: CameraService(bus, CameraSettings()), realtime_priority=REALTIME_PRIORITY
+        lambda bus: CameraService(bus, CameraSettings()),
+        realtime_priority=REALTIME_PRIORITY,
+        core=Core.PATH,
     )

@@ -22,6 +22,7 @@ from hyperpalm_robot.balance import Balance, Measured, measured_from
 from hyperpalm_robot.gait_tuning import GaitTuning
 from hyperpalm_robot.small_arrays import clip_scalar
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.placement import Core
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
@@ -302,4 +303,8 @@ class GaitService(Service):
 
 
 def main() -> None:
-    run_service(lambda bus: GaitService(bus, GaitSettings()), realtime_priority=REALTIME_PRIORITY)
+    run_service(
+        lambda bus: GaitService(bus, GaitSettings()),
+        realtime_priority=REALTIME_PRIORITY,
+        core=Core.PATH,
+    )

@@ -19,6 +19,7 @@ from hyperpalm_gesture.settings import GestureSettings
 from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
+from hyperpalm_runtime.placement import Core
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import HealthStatus, keys
@@ -177,6 +178,7 @@ def main() -> None:
             lambda bus: GestureService(bus, settings),
             realtime_priority=settings.realtime_priority,
             nice=settings.nice,
+            core=Core.LANDMARKER,
         )
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -9,6 +9,7 @@ from typing import ClassVar
 import numpy as np
 
 from hyperpalm_runtime.bus import Bus
+from hyperpalm_runtime.placement import Core
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
@@ -327,4 +328,5 @@ def main() -> None:
     run_service(
         lambda bus: ServoBridgeService(bus, ServoBridgeSettings()),
         realtime_priority=REALTIME_PRIORITY,
+        core=Core.PATH,
     )
