@@ -4,14 +4,15 @@ MediaPipe's landmarker is one long burst of work a frame (12-13 ms on the bench 
 at the lowest real-time priority on the path so that every short loop (the gait, the servo
 bridge, the camera) can preempt it. Left to the scheduler on two shared CPUs, those
 preemptions and the moves between CPUs made each landmarker call take 1.4-1.5 times as long as
-the same landmarker alone, and end to end p99 reach 35-52 ms (docs/benchmark.md, "A CPU for
+the same landmarker alone, and end to end p99 reach 34-52 ms (docs/benchmark.md, "A CPU for
 the landmarker"). With ``cpu_placement = "auto"`` and at least two CPUs allowed, the
-landmarker's service and the two stages that wait for its output (pose, then modes) share the
-last allowed CPU: each works only once the one before it is done, so they do not compete, and
-each hand-off stays on one CPU. Every other loop on the path (the camera, the gait, the servo
-bridge) keeps off it. Services off the path (the console, the robot camera) and the tools stay
-where the scheduler puts them. With one CPU allowed (``taskset -c 0``, a small container)
-nothing is pinned.
+landmarker's service runs on the last allowed CPU and the camera, the gait and the servo
+bridge keep off it. The stages that wait for the landmarks (pose, then modes) go where the
+scheduler puts them, the landmarker's CPU included: they work once the landmarks are out, when
+it is free, and pinned there or off it each hand-off cost them more (modes 1.5-1.9 ms at the
+median, against 1.0-1.1 free). So do the services off the path (the console, the robot
+camera) and the tools. With one CPU allowed (``taskset -c 0``, a small container) nothing is
+pinned.
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ class Core(enum.Enum):
     """Where a service's threads belong."""
 
     ANY = "any"
-    """Wherever the scheduler puts them (tools, the console, the transport floor's relays)."""
+    """Wherever the scheduler puts them: pose and modes, the console, the tools, the
+    transport floor's relays."""
     PATH = "path"
     """A loop on the camera-to-joints path: every allowed CPU but the landmarker's."""
     LANDMARKER = "landmarker"
-    """The landmarker and the stages that wait for its output: the landmarker's CPU."""
+    """The hand landmarker's service: the last allowed CPU."""
 
 
 def allowed_cpus() -> set[int]:

@@ -1,4 +1,4 @@
-"""The landmarker gets a CPU: it and the stages after it (pose, modes) on it, the rest off it."""
+"""The landmarker gets a CPU of its own: the other loops on the path keep off it."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from hyperpalm_runtime.placement import Core, plan
 
 
-def test_the_landmarker_and_its_stages_share_the_last_cpu_and_the_path_keeps_off_it() -> None:
+def test_the_landmarker_takes_the_last_cpu_and_the_path_keeps_off_it() -> None:
     allowed = {0, 1, 2, 3}
     assert plan(Core.LANDMARKER, allowed) == {3}
     assert plan(Core.PATH, allowed) == {0, 1, 2}

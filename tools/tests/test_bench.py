@@ -254,9 +254,10 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     assert "end to end → joint targets" in markdown and "transport floor" in markdown
     placed = report["cpus_by_service"]
     assert set(placed) == set(PIPELINE)
-    if len(os.sched_getaffinity(0)) >= 2:  # the landmarker's CPU, shared with its stages
+    allowed = sorted(os.sched_getaffinity(0))
+    if len(allowed) >= 2:  # the landmarker's CPU; pose and modes wherever the scheduler says
         assert len(placed["gesture"]) == 1
-        assert placed["pose"] == placed["modes"] == placed["gesture"]
+        assert placed["pose"] == placed["modes"] == allowed
         for name in ("camera", "gait", "servo_bridge"):
             assert placed[name] and not set(placed[name]) & set(placed["gesture"]), name
         assert "CPUs by service" in markdown

@@ -22,7 +22,6 @@ from hyperpalm_modes.state_machine import State
 from hyperpalm_robot.prediction import BodyPath
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.clock import ClockSample, probe_clock
-from hyperpalm_runtime.placement import Core
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import (
@@ -332,8 +331,4 @@ class ModesService(Service):
 
 
 def main() -> None:
-    run_service(
-        lambda bus: ModesService(bus, ModesSettings()),
-        realtime_priority=REALTIME_PRIORITY,
-        core=Core.LANDMARKER,
-    )
+    run_service(lambda bus: ModesService(bus, ModesSettings()), realtime_priority=REALTIME_PRIORITY)

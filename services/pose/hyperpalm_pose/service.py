@@ -14,7 +14,6 @@ from hyperpalm_pose.estimator import PoseEstimator, PoseResult
 from hyperpalm_pose.registry import create_estimator
 from hyperpalm_pose.settings import PoseSettings
 from hyperpalm_runtime import Bus, HyperpalmSettings, Service, run_service
-from hyperpalm_runtime.placement import Core
 from hyperpalm_schemas import CameraInfo, DepthFrame, HandLandmarks, HandPose, HealthStatus, keys
 from hyperpalm_schemas.camera_model import Intrinsics
 
@@ -153,8 +152,4 @@ class PoseService(Service):
 
 
 def main() -> None:
-    run_service(
-        lambda bus: PoseService(bus, PoseSettings()),
-        realtime_priority=REALTIME_PRIORITY,
-        core=Core.LANDMARKER,
-    )
+    run_service(lambda bus: PoseService(bus, PoseSettings()), realtime_priority=REALTIME_PRIORITY)
