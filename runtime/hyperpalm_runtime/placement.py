@@ -9,7 +9,7 @@ the landmarker"). With ``cpu_placement = "auto"`` and at least two CPUs allowed,
 landmarker's service runs on the last allowed CPU and the camera, the gait and the servo
 bridge keep off it. The stages that wait for the landmarks (pose, then modes) go where the
 scheduler puts them, the landmarker's CPU included: they work once the landmarks are out, when
-it is free, and pinned there or off it each hand-off cost them more (modes 1.5-1.9 ms at the
+it is free, and pinned there or off it each hand-off cost them more (modes 1.5-2.1 ms at the
 median, against 1.0-1.1 free). So do the services off the path (the console, the robot
 camera) and the tools. With one CPU allowed (``taskset -c 0``, a small container) nothing is
 pinned.

@@ -114,9 +114,9 @@ class RuntimeSettings(HyperpalmSettings):
     )
     cpu_placement: Literal["auto", "off"] = Field(
         default="auto",
-        description="auto: with two or more CPUs, the landmarker and pose services share the "
-        "last one and the other loops on the path keep off it (placement.py); off: the "
-        "scheduler decides",
+        description="auto: with two or more CPUs, the gesture service (the landmarker) runs on "
+        "the last one and the camera, gait and servo bridge keep off it (placement.py); off: "
+        "the scheduler decides",
     )
 
     @field_validator("robot")

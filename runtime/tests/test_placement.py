@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -62,8 +63,6 @@ def _run(core: str, enabled: str, cpus: str) -> dict[str, object]:
 
 
 def _two_cpus() -> bool:
-    import os
-
     try:
         return len(os.sched_getaffinity(0)) >= 2 and (
             subprocess.run(["taskset", "-c", "0", "true"], check=False).returncode == 0
