@@ -10,6 +10,11 @@ preempted by ordinary work (a browser, a busy process) while it holds the GIL, t
 waits for it, for as long as the scheduler keeps it off the CPU (priority inversion through the
 GIL). Zenoh runs each Python callback on a thread of its own that it starts on demand, ordinary,
 so every bus callback calls ``adopt_callback_priority`` first.
+
+Zenoh sends and receives on threads of its own (``tx-N``, ``rx-N``, started with the session's
+first link). At the loop's own priority they wait, on a CPU the loop has to itself, until the
+loop next blocks: a message put in the middle of a burst leaves at its end. ``set_io_priority``
+puts them one step above the loop (``run_service`` does), so a put message leaves at once.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from __future__ import annotations
 import logging
 import os
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 log = logging.getLogger("hyperpalm.priority")
@@ -84,10 +91,13 @@ def renice_process(increment: int) -> int | None:
     return result if result is not None else os.getpriority(os.PRIO_PROCESS, 0)
 
 
-def set_realtime_process(priority: int) -> int:
-    """SCHED_FIFO at ``priority`` for every thread of the process; how many took it."""
+def set_realtime_process(priority: int, only: tuple[str, ...] = ()) -> int:
+    """SCHED_FIFO at ``priority`` for every thread of the process (or those whose name starts
+    with one of ``only``); how many took it."""
     done = 0
     for tid in thread_ids():
+        if only and not _thread_name(tid).startswith(only):
+            continue
         try:
             os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
         except ProcessLookupError:
@@ -97,3 +107,43 @@ def set_realtime_process(priority: int) -> int:
             return done
         done += 1
     return done
+
+
+def _thread_name(tid: int) -> str:
+    try:
+        return Path(f"/proc/self/task/{tid}/comm").read_text().strip()
+    except OSError:  # the thread ended meanwhile, or no /proc
+        return ""
+
+
+ZENOH_IO_THREADS = ("tx-", "rx-")
+"""How Zenoh (1.x) names the threads of its transmit and receive runtimes."""
+
+
+def set_io_priority(priority: int) -> int:
+    """SCHED_FIFO at ``priority`` for this process's Zenoh transmit and receive threads; how
+    many took it. Threads the runtimes start later inherit their creator's policy."""
+    return set_realtime_process(priority, only=ZENOH_IO_THREADS)
+
+
+@contextmanager
+def raised(priority: int) -> Iterator[None]:
+    """The calling thread at SCHED_FIFO ``priority`` inside the block, if it runs SCHED_FIFO
+    below that already (an ordinary thread stays ordinary: nothing to order it against)."""
+    try:
+        before = os.sched_getparam(0).sched_priority
+        fifo = os.sched_getscheduler(0) == os.SCHED_FIFO
+    except (AttributeError, OSError):
+        fifo = False
+    if not fifo or before >= priority:
+        yield
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError:  # the rtprio limit is lower than the priority asked for
+        yield
+        return
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(before))

@@ -28,6 +28,7 @@ from hyperpalm_runtime.placement import Core, place_process
 from hyperpalm_runtime.priority import (
     renice_process,
     set_callback_priority,
+    set_io_priority,
     set_realtime,
     set_realtime_process,
 )
@@ -245,6 +246,7 @@ def run_service(
     realtime_priority: int = 0,
     nice: int = 0,
     core: Core = Core.ANY,
+    io_priority: int = 0,
 ) -> None:
     """Entry point for ``python -m hyperpalm_<service>``: open Zenoh, run, close on a signal.
 
@@ -255,6 +257,9 @@ def run_service(
     loop wait whenever it is preempted holding the GIL. Work that must not run at real-time
     priority (the sim's renderer) runs in a child process, started ordinary while the service
     builds.
+    Zenoh's transmit and receive threads run one step above the loop (or at ``io_priority``,
+    for a loop that raises itself above its own priority), so what the loop puts leaves at once
+    instead of when the loop next blocks.
     ``nice`` is added to the niceness of every thread the process has or starts (negative where
     permitted), before Zenoh opens, so a service's ordinary threads yield to, or are preferred
     over, the other ordinary work on the machine (a browser, say).
@@ -300,9 +305,16 @@ def run_service(
     # cyclic collector from walking it again, so its pauses stay short inside the loop.
     gc.collect()
     gc.freeze()
+    io = 0
     if rt:
         set_realtime_process(priority)
-    log.info("%s: loop %s", runner.service.name, f"SCHED_FIFO {priority}" if rt else "ordinary")
+        io = io_priority or priority + 1
+        set_io_priority(io)
+    log.info(
+        "%s: loop %s",
+        runner.service.name,
+        f"SCHED_FIFO {priority}, Zenoh's I/O {io}" if rt else "ordinary",
+    )
     if cpus is not None:
         log.info("%s: on CPU %s (%s)", program, ",".join(map(str, sorted(cpus))), core.value)
 

@@ -20,6 +20,7 @@ from hyperpalm_gesture.stability import StabilityFilter
 from hyperpalm_runtime.bus import Bus
 from hyperpalm_runtime.config_errors import exit_on_config_error
 from hyperpalm_runtime.placement import Core
+from hyperpalm_runtime.priority import raised
 from hyperpalm_runtime.service import Service, run_service
 from hyperpalm_runtime.settings import HyperpalmSettings
 from hyperpalm_schemas import HealthStatus, keys
@@ -27,6 +28,15 @@ from hyperpalm_schemas.camera import ColorFrame
 from hyperpalm_schemas.hand import Gesture, GestureLabel, HandLandmarks
 
 log = logging.getLogger("hyperpalm.gesture")
+
+AFTER_LANDMARKS_PRIORITY = 11
+"""SCHED_FIFO for the frame's work once the landmarker is done (publishing the landmarks,
+the MLP, publishing the gesture), where the loop runs SCHED_FIFO: above pose (9) and modes
+(10), so the pose service, woken by these landmarks, runs on the other CPU instead of
+preempting the MLP, and the gesture does not reach modes a pose estimate after the pose."""
+IO_PRIORITY = AFTER_LANDMARKS_PRIORITY + 1
+"""Zenoh's transmit and receive threads: above the loop at its highest, so the landmarks
+leave as they are put, not after the MLP."""
 
 
 class ProfileMissingError(FileNotFoundError):
@@ -113,13 +123,26 @@ class GestureService(Service):
             pts[:, 1] -= dy
             hand = HandDetection(pts, hand.world_m, hand.handedness, hand.score)
         landmark_ms = (time.perf_counter() - start) * 1e3
+        with raised(AFTER_LANDMARKS_PRIORITY):
+            self._publish(frame, image.shape, hand, landmark_ms, start)
+
+    def _publish(
+        self,
+        frame: ColorFrame,
+        shape: tuple[int, ...],
+        hand: HandDetection | None,
+        landmark_ms: float,
+        start: float,
+    ) -> None:
+        """The landmarks, then the gesture from them."""
+        origin = frame.header.origin_stamp_ns or frame.header.stamp_ns
         self.bus.publish(
             keys.LANDMARKS,
             HandLandmarks(
                 header=self.header(origin),
                 frame_seq=frame.header.seq,
-                image_width=image.shape[1],
-                image_height=image.shape[0],
+                image_width=shape[1],
+                image_height=shape[0],
                 detected=hand is not None,
                 points_px=_tuples(hand.points_px) if hand is not None else None,
                 world_m=_tuples(hand.world_m) if hand and hand.world_m is not None else None,
@@ -179,6 +202,7 @@ def main() -> None:
             realtime_priority=settings.realtime_priority,
             nice=settings.nice,
             core=Core.LANDMARKER,
+            io_priority=IO_PRIORITY,
         )
     except (BundleMissingError, ProfileMissingError, ProfileMismatchError) as exc:
         sys.exit(f"hyperpalm-gesture: {exc}")

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -106,3 +108,54 @@ def test_missing_bundle_fails_at_start(tmp_path: Path) -> None:
 
     with pytest.raises(BundleMissingError):
         GestureService(MemoryBus(), GestureSettings(task_path=tmp_path / "none.task"))
+
+
+def test_the_work_after_the_landmarker_runs_above_pose_and_modes(service: GestureService) -> None:
+    """With the loop at SCHED_FIFO 5, MediaPipe runs at 5 and what follows it (publishing the
+    landmarks, the MLP, publishing the gesture) above the pose and modes services, so the pose
+    service woken by the landmarks cannot preempt the MLP on the landmarker's CPU; then back
+    at 5 for the next frame."""
+    from hyperpalm_gesture.service import AFTER_LANDMARKS_PRIORITY
+
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(5))
+    except (AttributeError, OSError):
+        pytest.skip("SCHED_FIFO not permitted here (needs root, CAP_SYS_NICE or an rtprio limit)")
+    seen: list[tuple[str, int]] = []
+    bus = service.bus
+    assert isinstance(bus, MemoryBus)
+    detect, predict, publish = service.landmarker.detect, service.classifier.predict, bus.publish
+
+    def now() -> int:
+        return os.sched_getparam(0).sched_priority
+
+    def spy_detect(*a: Any) -> Any:
+        seen.append(("detect", now()))
+        return detect(*a)
+
+    def spy_predict(*a: Any) -> Any:
+        seen.append(("predict", now()))
+        return predict(*a)
+
+    def spy_publish(topic: Any, message: Any, **params: str) -> None:
+        seen.append((topic.name, now()))
+        publish(topic, message, **params)
+
+    service.landmarker.detect = spy_detect
+    service.classifier.predict = spy_predict
+    bus.publish = spy_publish
+    try:
+        publish(keys.COLOR, frame(photo("open"), 500))
+        service.tick(0)
+        after = now()
+    finally:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        del service.landmarker.detect, service.classifier.predict, bus.publish
+    high = AFTER_LANDMARKS_PRIORITY
+    assert seen == [
+        ("detect", 5),
+        (keys.LANDMARKS.name, high),
+        ("predict", high),
+        (keys.GESTURE.name, high),
+    ]
+    assert after == 5
