@@ -321,6 +321,8 @@ def run_bench(
     collector: Collector | None = None
     affinity = os.sched_getaffinity(0)
     page: dict[str, Any] = {}
+    floor: list[float] = []
+    hops: list[list[float]] = []
     alone: dict[str, Any] = {}
     try:
         if one_core:
@@ -396,7 +398,8 @@ def run_bench(
         if alone_frames > 0:
             alone["after"] = landmarker_alone(launcher, frames_file, prefix["operator"])
             frames_file.unlink(missing_ok=True)
-        floor = measure_floor(launcher, endpoint, fps, floor_s, warmup_s) if floor_s > 0 else []
+        if floor_s > 0:
+            floor, hops = measure_floor(launcher, endpoint, fps, floor_s, warmup_s)
     finally:
         if collector is not None:
             collector.close()
@@ -409,7 +412,15 @@ def run_bench(
     report = summarise(rec, start_ns, stop_ns, fps, extra, names, one_core, floor_d)
     if frames_csv is not None:
         br.write_frames_csv(br.frame_latencies(rec), frames_csv)
-    report["floor"] = {**floor_d, "duration_s": floor_s, "hops": bench_floor.HOPS}
+    report["floor"] = {
+        **floor_d,
+        "duration_s": floor_s,
+        "hops": bench_floor.HOPS,
+        # no hops when the floor was not measured (``floor_s`` 0)
+        "by_hop": [
+            {"hop": n, **br.dist(h)} for n, h in zip(bench_floor.HOP_NAMES, hops, strict=False)
+        ],
+    }
     report["machine"] = {
         **machine(),
         "loadavg_before": [round(x, 2) for x in load_before],
@@ -475,13 +486,15 @@ def landmarker_alone(launcher: Launcher, frames: Path, prefix: list[str]) -> dic
 
 def measure_floor(
     launcher: Launcher, endpoint: str, fps: float, duration_s: float, warmup_s: float
-) -> list[float]:
-    """Capture-to-joint-targets latencies (ms) of the no-work relay chain, run alone."""
+) -> tuple[list[float], list[list[float]]]:
+    """Capture-to-joint-targets latencies (ms) of the no-work relay chain, run alone, and each
+    hop's (``bench_floor.hop_latencies_ms``)."""
     from hyperpalm_runtime.zenoh_bus import ZenohBus
 
     bus = ZenohBus(RuntimeSettings(robot=bench_floor.ROBOT, zenoh_connect=[endpoint]))
     try:
-        targets = bus.events(keys.JOINT_TARGETS, maxlen=1_000_000, wake=False)
+        chain = [bus.events(t, maxlen=1_000_000, wake=False) for t in bench_floor.CHAIN[1:]]
+        targets = chain[-1]
         names = []
         for role in reversed(range(bench_floor.HOPS + 1)):  # the sink end first
             name = f"floor{role}"
@@ -490,11 +503,12 @@ def measure_floor(
             names.append(name)
         _wait(lambda: len(targets) > 0, 60.0, "the floor chain did not deliver")
         time.sleep(warmup_s)
-        targets.drain()
+        for c in chain:
+            c.drain()
         time.sleep(duration_s)
-        latencies = bench_floor.floor_latencies_ms(targets.drain())
+        got = [c.drain() for c in chain]
         launcher.terminate(names)
-        return latencies
+        return bench_floor.floor_latencies_ms(got[-1]), bench_floor.hop_latencies_ms(got)
     finally:
         bus.close()
 

@@ -37,6 +37,12 @@ CHAIN: tuple[Topic[Any], ...] = (
     keys.JOINT_TARGETS,
 )
 HOPS = len(CHAIN) - 1
+HOP_NAMES = (
+    "colour → landmarks",
+    "landmarks → hand pose",
+    "hand pose → body command",
+    "body command → joint targets",
+)
 PRIORITY = 10
 """SCHED_FIFO for every floor process: on a machine left to the floor, one level is enough."""
 
@@ -97,6 +103,22 @@ def floor_latencies_ms(targets: list[JointTargets]) -> list[float]:
     """Capture to joint targets, per frame (the first joint targets carrying each origin)."""
     seen = [Seen(0, t.header.stamp_ns, t.header.origin_stamp_ns, t.header.seq) for t in targets]
     return [(s.stamp_ns - origin) / 1e6 for origin, s in first_by_origin(seen).items()]
+
+
+def hop_latencies_ms(messages: list[list[Message]]) -> list[list[float]]:
+    """Each hop's latency (ms) per frame that reached the chain's end: ``messages[i]`` are
+    those of ``CHAIN[i + 1]``, each hop from the previous message's stamp (the first from the
+    capture) to the first message of the next carrying the same origin."""
+    stamps = []
+    for msgs in messages:
+        seen = [Seen(0, m.header.stamp_ns, m.header.origin_stamp_ns, m.header.seq) for m in msgs]
+        stamps.append({o: s.stamp_ns for o, s in first_by_origin(seen).items()})
+    origins = sorted(set.intersection(*(set(s) for s in stamps))) if stamps else []
+    hops: list[list[float]] = []
+    for i, at in enumerate(stamps):
+        before = stamps[i - 1] if i else {o: o for o in origins}
+        hops.append([(at[o] - before[o]) / 1e6 for o in origins])
+    return hops
 
 
 def main(argv: list[str] | None = None) -> None:

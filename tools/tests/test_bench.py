@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -18,7 +19,7 @@ from hyperpalm_schemas import HandLandmarks, Header, JointTargets, Message, keys
 from hyperpalm_schemas.samples import topic_examples
 from hyperpalm_tools.bench import PIPELINE, preemption_from, steal_percent, summarise, tree_cpu_s
 from hyperpalm_tools.bench_collect import Collector, HealthSample, Recording, Seen
-from hyperpalm_tools.bench_floor import floor_latencies_ms
+from hyperpalm_tools.bench_floor import HOP_NAMES, floor_latencies_ms
 from hyperpalm_tools.bench_format import json_safe, render_markdown, render_text
 from hyperpalm_tools.bench_report import (
     STAGES,
@@ -240,6 +241,10 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     # Only the shape of the numbers is checked here: how the floor compares with the pipeline
     # depends on the machine's load, which is the benchmark's business, not a test's.
     assert math.isfinite(floor["p99"]) and 0.0 < floor["p50"] <= floor["p99"]
+    by_hop = floor["by_hop"]
+    assert [h["hop"] for h in by_hop] == list(HOP_NAMES)
+    assert all(h["n"] >= 100 and 0.0 < h["p50"] <= h["p99"] for h in by_hop)
+    assert sum(h["p50"] for h in by_hop) <= 1.5 * floor["p99"]  # the hops add up to the chain
     for name, _ in STAGES:
         d = report["stages"][name]
         assert d["n"] > 0, name
@@ -252,6 +257,7 @@ def test_short_bench_reports_every_stage_with_finite_numbers(
     assert len(report["goals"]) == 4 and all(isinstance(g["pass"], bool) for g in report["goals"])
     markdown = render_markdown(report)
     assert "end to end → joint targets" in markdown and "transport floor" in markdown
+    assert "floor by hop" in markdown
     placed = report["cpus_by_service"]
     assert set(placed) == set(PIPELINE)
     allowed = sorted(os.sched_getaffinity(0))
@@ -316,6 +322,30 @@ def test_floor_counts_each_frame_once_from_its_first_joint_targets() -> None:
          targets(40 * ms, 45 * ms)]
     )  # fmt: skip
     assert sorted(got) == [5.0, 6.0], "repeats and frame-less targets do not count"
+
+
+def test_the_floor_splits_into_its_hops_for_frames_that_reached_the_end() -> None:
+    from hyperpalm_schemas.samples import examples
+    from hyperpalm_tools.bench_floor import CHAIN, hop_latencies_ms
+
+    ms = 1_000_000
+    protos = [next(m for m in examples() if type(m) is t.message) for t in CHAIN[1:]]
+
+    def at(i: int, origin: int, stamp_ms: float) -> Any:
+        header = Header(source="r", seq=1, stamp_ns=int(stamp_ms * ms), origin_stamp_ns=origin)
+        return protos[i].model_copy(update={"header": header})
+
+    a, b = 100 * ms, 200 * ms  # b never reaches the joint targets
+    msgs = [
+        [at(0, a, 102.0), at(0, a, 103.0), at(0, b, 201.0)],  # a repeat: the first counts
+        [at(1, a, 103.0), at(1, b, 202.0)],
+        [at(2, a, 103.5)],
+        [at(3, a, 104.5)],
+    ]
+    hops = hop_latencies_ms(msgs)
+    assert len(hops) == len(HOP_NAMES) == len(CHAIN) - 1
+    assert hops == [[2.0], [1.0], [0.5], [1.0]]
+    assert sum(h[0] for h in hops) == floor_latencies_ms(msgs[-1])[0]
 
 
 def test_the_preemption_model_comes_from_the_command_line_then_the_build_config() -> None:
