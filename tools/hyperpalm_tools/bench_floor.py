@@ -99,20 +99,22 @@ def relay(n: int) -> type[Relay]:
     return type(f"Relay{n}", (Relay,), {"name": f"floor-relay{n}"})
 
 
+def first_stamps(messages: list[Message] | list[JointTargets]) -> dict[int, int]:
+    """Origin stamp -> publish stamp of the first message carrying it (frame-less ones skipped)."""
+    seen = [Seen(0, m.header.stamp_ns, m.header.origin_stamp_ns, m.header.seq) for m in messages]
+    return {o: s.stamp_ns for o, s in first_by_origin(seen).items()}
+
+
 def floor_latencies_ms(targets: list[JointTargets]) -> list[float]:
     """Capture to joint targets, per frame (the first joint targets carrying each origin)."""
-    seen = [Seen(0, t.header.stamp_ns, t.header.origin_stamp_ns, t.header.seq) for t in targets]
-    return [(s.stamp_ns - origin) / 1e6 for origin, s in first_by_origin(seen).items()]
+    return [(stamp - origin) / 1e6 for origin, stamp in first_stamps(targets).items()]
 
 
 def hop_latencies_ms(messages: list[list[Message]]) -> list[list[float]]:
     """Each hop's latency (ms) per frame that reached the chain's end: ``messages[i]`` are
     those of ``CHAIN[i + 1]``, each hop from the previous message's stamp (the first from the
     capture) to the first message of the next carrying the same origin."""
-    stamps = []
-    for msgs in messages:
-        seen = [Seen(0, m.header.stamp_ns, m.header.origin_stamp_ns, m.header.seq) for m in msgs]
-        stamps.append({o: s.stamp_ns for o, s in first_by_origin(seen).items()})
+    stamps = [first_stamps(msgs) for msgs in messages]
     origins = sorted(set.intersection(*(set(s) for s in stamps))) if stamps else []
     hops: list[list[float]] = []
     for i, at in enumerate(stamps):

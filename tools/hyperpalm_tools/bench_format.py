@@ -240,26 +240,19 @@ def _floor(report: dict[str, Any]) -> list[tuple[str, str]]:
     def ratio(q: str) -> str:
         return _f(over[q] / fl[q] if fl[q] > 0 and over["n"] else float("nan"), 1)
 
-    return [
+    rows = [
         (
             "transport floor",
             f"{fl['hops']} hops with no work (same runtime, colour frame first), alone for "
             f"{_f(fl['duration_s'], 0)} s: p50 {_f(fl['p50'])}, p95 {_f(fl['p95'])}, "
             f"p99 {_f(fl['p99'])} ms over {fl['n']} frames; all but MediaPipe is "
             f"{ratio('p50')}× the floor at p50, {ratio('p99')}× at p99",
-        ),
-        *(
-            [
-                (
-                    "floor by hop",
-                    "; ".join(f"{h['hop']} {_f(h['p50'])} / {_f(h['p99'])}" for h in fl["by_hop"])
-                    + " ms (p50 / p99)",
-                )
-            ]
-            if fl.get("by_hop")
-            else []
-        ),
+        )
     ]
+    if fl.get("by_hop"):
+        hops = "; ".join(f"{h['hop']} {_f(h['p50'])} / {_f(h['p99'])}" for h in fl["by_hop"])
+        rows.append(("floor by hop", f"{hops} ms (p50 / p99)"))
+    return rows
 
 
 def _goal_lines(report: dict[str, Any]) -> list[str]:

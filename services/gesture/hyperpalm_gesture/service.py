@@ -124,18 +124,18 @@ class GestureService(Service):
             hand = HandDetection(pts, hand.world_m, hand.handedness, hand.score)
         landmark_ms = (time.perf_counter() - start) * 1e3
         with raised(AFTER_LANDMARKS_PRIORITY):
-            self._publish(frame, image.shape, hand, landmark_ms, start)
+            self._publish(frame, origin, image.shape, hand, landmark_ms, start)
 
     def _publish(
         self,
         frame: ColorFrame,
+        origin: int,
         shape: tuple[int, ...],
         hand: HandDetection | None,
         landmark_ms: float,
         start: float,
     ) -> None:
         """The landmarks, then the gesture from them."""
-        origin = frame.header.origin_stamp_ns or frame.header.stamp_ns
         self.bus.publish(
             keys.LANDMARKS,
             HandLandmarks(
